@@ -1,0 +1,247 @@
+"""The result schema shared by both engines, and its files (../shared/INTERFACE.md).
+
+Both the MuJoCo engine and the reference solver return a :class:`SimulationResult`; the CLI
+writes it as ``timeseries.csv`` and ``summary.json``. Files are written atomically (to a temporary
+file in the same folder, then renamed), so an interrupted run never leaves a half-written file.
+
+Pure numpy: imports nothing of MuJoCo.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import enum
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+
+class Phase(enum.IntEnum):
+    """Contact phase of the bearing. Stored as int codes in arrays, written as names."""
+
+    STICK = 0
+    SLIP = 1
+    FLIGHT = 2
+
+    @property
+    def label(self) -> str:
+        return self.name.lower()
+
+
+PHASE_LABELS = tuple(p.label for p in Phase)
+
+
+class Status(enum.Enum):
+    """Outcome of a simulation."""
+
+    SUCCESS = "success"
+    FAILED = "failed"  # diverged, warnings, NaN, or a solver failure
+
+
+#: Keys of ``summary.json["peaks"]`` (INTERFACE.md), in order.
+PEAK_KEYS = (
+    "ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W",
+    "N_max_over_W", "N_min_over_W", "uplift_s",
+)
+
+#: Columns of ``timeseries.csv``: the INTERFACE.md ones first, then extensions.
+TIMESERIES_COLUMNS = (
+    "t", "ub_x", "ub_y", "ub_z", "vb_x", "vb_y", "vb_z", "N", "f_x", "f_y", "V_x", "V_y", "phase",
+    # extensions
+    "u_x", "u_y", "u_z", "fmu_x", "fmu_y", "fmu_z", "fp_x", "fp_y",
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulationResult:
+    """Time histories, peaks and energy of one run. SI units; ``n`` output samples.
+
+    Attributes
+    ----------
+    t : (n,) array [s]
+    ub, vb : (n x 3) arrays [m], [m/s]
+        Base (isolator) displacement and velocity relative to the ground.
+    u : (n x 3) array [m]
+        Column deformation r - q, measured from the static (gravity-loaded) position.
+    N : (n,) array [N]
+        Normal contact force.
+    f : (n x 2) array [N]
+        Horizontal restoring force of the isolator (the force it resists with, eq. 3).
+    f_mu : (n x 3) array [N]
+        Friction force on the base (in the tangent plane).
+    f_pend : (n x 2) array [N]
+        Pendular part of f: N q_h / R (eq. 3) or the contact normal force's horizontal part.
+    V : (n x 2) array [N]
+        Base shear carried by the columns (K u + C u_dot, horizontal).
+    phase : (n,) int array of :class:`Phase` codes.
+    peaks : dict
+        The INTERFACE.md peaks (``PEAK_KEYS``), taken over every internal step.
+    energy : dict
+        Final values [J] of ``input``, ``kinetic``, ``potential``, ``friction``, ``viscous``,
+        ``impact`` and the ``residual`` input - (the rest), plus ``relative_residual``.
+    status : Status
+    message : str
+    engine, case : str
+    params : dict
+        Every physical and numerical parameter used.
+    warnings : list of str
+    wall_s : float
+        Wall time of the solve [s].
+    events : list of dict
+        Located events (``{"t": .., "kind": "stick"|"slip"|"liftoff"|"impact"}``).
+    """
+
+    t: np.ndarray
+    ub: np.ndarray
+    vb: np.ndarray
+    u: np.ndarray
+    N: np.ndarray
+    f: np.ndarray
+    f_mu: np.ndarray
+    f_pend: np.ndarray
+    V: np.ndarray
+    phase: np.ndarray
+    peaks: dict
+    energy: dict
+    status: Status
+    message: str
+    engine: str
+    case: str
+    params: dict
+    warnings: list = dataclasses.field(default_factory=list)
+    wall_s: float = float("nan")
+    events: list = dataclasses.field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.status is Status.SUCCESS
+
+    def phase_labels(self) -> list[str]:
+        return [PHASE_LABELS[p] for p in self.phase]
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` atomically: a temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _json_default(obj):
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, enum.Enum):
+        return obj.value
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def _finite_or_none(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def summary_dict(result: SimulationResult, *, record: str, components: str) -> dict:
+    """The ``summary.json`` content (INTERFACE.md keys plus ``energy`` and ``n_events``)."""
+    return {
+        "engine": result.engine,
+        "case": result.case,
+        "record": record,
+        "components": components,
+        "params": result.params,
+        "status": result.status.value,
+        "message": result.message,
+        "wall_s": result.wall_s,
+        "warnings": list(result.warnings),
+        "peaks": {k: _finite_or_none(result.peaks.get(k)) for k in PEAK_KEYS},
+        "energy": {k: _finite_or_none(v) for k, v in result.energy.items()},
+        "n_events": len(result.events),
+    }
+
+
+def timeseries_text(result: SimulationResult) -> str:
+    """The ``timeseries.csv`` content: a header row, then one row per output sample."""
+    cols = {
+        "t": result.t,
+        "ub_x": result.ub[:, 0], "ub_y": result.ub[:, 1], "ub_z": result.ub[:, 2],
+        "vb_x": result.vb[:, 0], "vb_y": result.vb[:, 1], "vb_z": result.vb[:, 2],
+        "N": result.N, "f_x": result.f[:, 0], "f_y": result.f[:, 1],
+        "V_x": result.V[:, 0], "V_y": result.V[:, 1],
+        "u_x": result.u[:, 0], "u_y": result.u[:, 1], "u_z": result.u[:, 2],
+        "fmu_x": result.f_mu[:, 0], "fmu_y": result.f_mu[:, 1], "fmu_z": result.f_mu[:, 2],
+        "fp_x": result.f_pend[:, 0], "fp_y": result.f_pend[:, 1],
+    }
+    labels = result.phase_labels()
+    lines = [",".join(TIMESERIES_COLUMNS)]
+    numeric = [c for c in TIMESERIES_COLUMNS if c != "phase"]
+    table = np.column_stack([cols[c] for c in numeric])
+    iphase = TIMESERIES_COLUMNS.index("phase")
+    for i, row in enumerate(table):
+        cells = [repr(float(v)) for v in row]
+        cells.insert(iphase, labels[i])
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def write_result(result: SimulationResult, out_dir: str | os.PathLike, *, record: str,
+                 components: str) -> None:
+    """Write ``timeseries.csv`` and ``summary.json`` into ``out_dir`` (atomically)."""
+    out = Path(out_dir)
+    atomic_write_text(out / "timeseries.csv", timeseries_text(result))
+    atomic_write_text(
+        out / "summary.json",
+        json.dumps(summary_dict(result, record=record, components=components), indent=2,
+                   default=_json_default) + "\n",
+    )
+
+
+def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Read a ``timeseries.csv`` back: numeric columns as float arrays, ``phase`` as strings."""
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader)
+        rows = list(reader)
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        col = [r[j] for r in rows]
+        out[name] = np.array(col) if name == "phase" else np.array(col, dtype=float)
+    return out
+
+
+def compute_peaks(*, ub_h_norm_max: float, ubx_max: float, V_max: float, f_max: float,
+                  N_max: float, N_min: float, uplift_s: float, structure) -> dict:
+    """Normalise raw peak values into the INTERFACE.md ``peaks`` dict.
+
+    Inputs are in SI ([m], [N], [s]); ``structure`` is a :class:`fps_mj.scenario.Structure`.
+    """
+    from .scenario import G
+
+    W = structure.W
+    return {
+        "ub_max_m": ub_h_norm_max,
+        "ubx_max_m": ubx_max,
+        "V_max_over_msg": V_max / (structure.m_s * G),
+        "f_max_over_W": f_max / W,
+        "N_max_over_W": N_max / W,
+        "N_min_over_W": N_min / W,
+        "uplift_s": uplift_s,
+    }
