@@ -1,0 +1,163 @@
+"""Teaching demos: ready recordings of the behaviours an FPS bearing is known for.
+
+Each demo is a scenario (structure, ground motion, initial displacement) and the runs to log:
+the reference solver and, when it can be imported, the MuJoCo engine, in one recording.
+``fps-mj demo NAME`` runs one; :data:`DEMOS` lists them with the text shown in the viewer's
+``about`` tab (and in viz/README.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+
+from fps_mj.results import SimulationResult
+from fps_mj.scenario import Structure
+
+#: Sample interval of every demo's output [s] (the CLI default).
+OUTPUT_DT = 0.005
+
+
+@dataclasses.dataclass(frozen=True)
+class Demo:
+    """One teaching demo.
+
+    Attributes
+    ----------
+    name : str
+        The ``fps-mj demo`` argument.
+    title : str
+    explanation : str
+        Two or three sentences: what the demo shows and what to look for.
+    structure : dict
+        Keyword arguments of :class:`fps_mj.scenario.Structure` (SI units).
+    record : str
+        ``--record`` of the ground motion (``free``, ``pulse``, a built-in record).
+    record_options : dict
+        Keyword arguments of :func:`fps_mj.ground_motion.load_record` (``components``,
+        ``duration`` [s], ``pulse_axis``, ``pulse_amp_g`` [g], ``pulse_period`` [s], ...).
+    ub0 : float
+        Initial isolator displacement along x [m].
+    reference_case : str
+        Model case of the reference solver (``IV`` or ``physical``).
+    """
+
+    name: str
+    title: str
+    explanation: str
+    structure: dict
+    record: str
+    record_options: dict
+    ub0: float = 0.0
+    reference_case: str = "IV"
+
+    def make_structure(self) -> Structure:
+        return Structure(**self.structure)
+
+    def make_motion(self):
+        from fps_mj import ground_motion
+
+        return ground_motion.load_record(self.record, **self.record_options)
+
+    @property
+    def notes(self) -> str:
+        """Markdown for the recording's ``about`` tab."""
+        return f"# Demo: {self.title}\n\n{self.explanation}\n"
+
+
+DEMOS: dict[str, Demo] = {d.name: d for d in (
+    Demo(
+        name="free",
+        title="free vibration of the pendulum",
+        explanation=(
+            "The base is released from rest at ub_x = 0.2 m with no ground motion, and slides "
+            "back and forth in the dish like a pendulum of length R. Look at ub_x: every half "
+            "cycle lasts about pi sqrt(R/g) = 1.0 s whatever the amplitude, and friction takes "
+            "the same 2 mu R = 0.04 m off each swing (a straight-line decay, not the exponential "
+            "of viscous damping) until the slider sticks within mu R = 0.02 m of the centre, off "
+            "centre for good."
+        ),
+        structure=dict(mu=0.02),
+        record="free", record_options=dict(duration=8.0), ub0=0.2,
+    ),
+    Demo(
+        name="stick-slip",
+        title="stick-slip under a pulse",
+        explanation=(
+            "One full-sine cycle of ground acceleration, 0.25 g over 1 s along x. While the "
+            "demand stays below the friction limit the bearing sticks (phase 0) and the building "
+            "rides the ground as a fixed-base structure; once the isolator force f/W reaches "
+            "about mu = 0.07 it breaks away and slides (phase 1). Look at f/W: flat at +-mu "
+            "plus the pendulum's ub/R while sliding, and how the slider sticks again at each "
+            "velocity reversal, and at the end stays off centre (the residual displacement)."
+        ),
+        structure=dict(),
+        record="pulse",
+        record_options=dict(pulse_axis="x", pulse_amp_g=0.25, pulse_period=1.0, duration=8.0),
+    ),
+    Demo(
+        name="orbit",
+        title="bidirectional orbit under Corralitos (Loma Prieta 1989)",
+        explanation=(
+            "The two horizontal components of the Corralitos record act together, so the slider "
+            "traces an orbit in plan instead of a line. Look at the trail from above and at f/W: "
+            "friction opposes the velocity, not each axis separately, so the friction limit is "
+            "a circle of radius mu W and the x and y forces share it; this is why a "
+            "unidirectional analysis misjudges the peak displacement."
+        ),
+        structure=dict(),
+        record="corralitos", record_options=dict(components="xy", duration=20.0),
+    ),
+    Demo(
+        name="uplift",
+        title="uplift and impact under a strong vertical pulse",
+        explanation=(
+            "A full-sine vertical ground acceleration of 1.5 g over 0.6 s, with the gap model of "
+            "the physical case (the reference solver's 'physical' case and MuJoCo's contact). "
+            "When the ground drops faster than g the bearing unloads: N/W goes to zero, the "
+            "phase becomes flight (2) and the slider leaves the dish; look for the liftoff and "
+            "impact markers on N/W, and for the spike of N at impact, several times W."
+        ),
+        structure=dict(),
+        record="pulse",
+        record_options=dict(pulse_axis="z", pulse_amp_g=1.5, pulse_period=0.6, duration=3.0),
+        reference_case="physical",
+    ),
+)}
+
+
+def mujoco_available() -> bool:
+    """True when :mod:`fps_mj.mujoco_engine` can be imported."""
+    try:
+        importlib.import_module("fps_mj.mujoco_engine")
+    except ModuleNotFoundError as exc:
+        if exc.name != "fps_mj.mujoco_engine":
+            raise
+        return False
+    return True
+
+
+def run_demo(demo: Demo, *, engines: tuple[str, ...] | None = None
+             ) -> list[tuple[str, SimulationResult]]:
+    """Simulate a demo with each engine.
+
+    Parameters
+    ----------
+    demo : Demo
+    engines : tuple of {"reference", "mujoco"}, optional
+        Engines to run. Default: the reference solver, and MuJoCo when it can be imported.
+
+    Returns
+    -------
+    list of (run name, SimulationResult)
+        Named ``reference`` and ``mujoco``.
+    """
+    from fps_mj.cli import run_engine
+
+    if engines is None:
+        engines = ("reference", "mujoco") if mujoco_available() else ("reference",)
+    structure = demo.make_structure()
+    motion = demo.make_motion()
+    return [(engine, run_engine(engine, demo.reference_case, structure, motion, ub0=demo.ub0,
+                                output_dt=OUTPUT_DT))
+            for engine in engines]
