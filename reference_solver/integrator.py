@@ -1,0 +1,385 @@
+"""Event-driven Dormand-Prince 5(4) integration of :mod:`reference_solver.equations`.
+
+The loop is compiled with numba. It
+
+- takes adaptive Dormand-Prince 5(4) steps (Hairer, Norsett & Wanner, *Solving ODEs I*, II.4;
+  the same pair as ``scipy.integrate.RK45``) with the usual mixed absolute/relative error norm,
+  never stepping across a sample of the ground-motion record (the input is piecewise linear, so
+  each step sees a smooth right-hand side);
+- locates the phase changes as events (paper eqs. 11-12; PHYSICS.md §1, §3): a root of the
+  phase's event function is bracketed on the step's cubic Hermite interpolant, refined by
+  bisection to ``EVENT_TTOL`` in time, and the state at the event is recomputed by a fresh
+  Dormand-Prince step from the start of the step (fifth order, not the interpolant's third);
+- switches phase there: slip -> stick when the speed reaches zero and the holding force lies
+  inside the friction cone, otherwise slip restarts in the direction of the tangential resultant;
+  stick -> slip when the holding force leaves the cone; contact -> flight when the gap force
+  falls to zero; flight -> contact (impact) when the penetration becomes positive;
+- takes peaks at every accepted step and at every event, and samples the output on a fixed grid
+  by Hermite interpolation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .equations import (
+    CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL, D_DRIVEX, D_DRIVEY, D_SLAVED, D_EV_A, D_EV_B,
+    D_FX, D_FY, D_N, D_QX, D_QY, D_VX, D_VY, FLIGHT, ND, NY, P_CASE, P_KV, P_R, SLIP, STICK,
+    Y_DL, Y_EGAP, Y_V1, Y_V2, evaluate,
+)
+
+# Event kinds recorded in the event log.
+EV_STICK, EV_SLIP, EV_LIFTOFF, EV_IMPACT = 0, 1, 2, 3
+EVENT_NAMES = ("stick", "slip", "liftoff", "impact")
+
+# Status codes of the compiled loop.
+OK, ERR_NAN, ERR_STEP, ERR_MAXSTEPS, ERR_EVENTS, ERR_OFFDISH = 0, 1, 2, 3, 4, 5
+STATUS_MESSAGES = {
+    OK: "success",
+    ERR_NAN: "the state became NaN or inf (diverged)",
+    ERR_STEP: "the step size fell below the floor (the solution is not smooth enough to follow)",
+    ERR_MAXSTEPS: "the maximum number of steps was exceeded",
+    ERR_EVENTS: "the maximum number of events was exceeded (stick-slip chattering)",
+    ERR_OFFDISH: "the slider left the dish (|ub_h| >= R)",
+}
+
+#: Time resolution of located events [s]: bisection stops when the bracket is this narrow.
+EVENT_TTOL = 1e-12
+
+# peak slots
+PK_UB, PK_UBX, PK_V, PK_F, PK_NMAX, PK_NMIN, PK_UPLIFT, PK_NNEG_T = range(8)
+NPK = 8
+
+# Dormand-Prince 5(4) tableau.
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array([
+    [0, 0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+])
+_B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+_E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+
+
+@njit(cache=True)
+def _dp_step(t, y, f0, h, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy):
+    """One Dormand-Prince step; fills ynew, the error estimate err and K[6] = f(t+h, ynew)."""
+    n = y.shape[0]
+    for i in range(n):
+        K[0, i] = f0[i]
+    ytmp = np.empty(n)
+    for s in range(1, 7):
+        for i in range(n):
+            acc = y[i]
+            for j in range(s):
+                acc += h * _A[s, j] * K[j, i]
+            ytmp[i] = acc
+        evaluate(t + _C[s] * h, ytmp, phase, par, ag, dt_rec, dy, dtmp)
+        for i in range(n):
+            K[s, i] = dy[i]
+    for i in range(n):
+        ynew[i] = ytmp[i]  # stage 7 is at the fifth-order solution (FSAL)
+        e = 0.0
+        for s in range(7):
+            e += _E[s] * K[s, i]
+        err[i] = h * e
+
+
+@njit(cache=True)
+def _hermite(t0, y0, f0, t1, y1, f1, t, out):
+    h = t1 - t0
+    th = (t - t0) / h
+    h00 = (1 + 2 * th) * (1 - th) ** 2
+    h10 = th * (1 - th) ** 2
+    h01 = th * th * (3 - 2 * th)
+    h11 = th * th * (th - 1)
+    for i in range(y0.shape[0]):
+        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
+
+
+@njit(cache=True)
+def _event_values(phase, case, d, ga):
+    """Event functions of this phase, signed so that each fires when it becomes > 0."""
+    # ga[0]: primary event (stop / breakaway / impact); ga[1]: liftoff (physical model)
+    if phase == SLIP:
+        ga[0] = -d[D_EV_A]            # speed s falls to zero
+    else:
+        ga[0] = d[D_EV_A]             # stick: |F_t| - mu N rises; flight: delta rises
+    if case == CASE_PHYSICAL and phase != FLIGHT:
+        ga[1] = -d[D_EV_B]            # gap force N falls to zero
+    else:
+        ga[1] = -1.0
+
+
+@njit(cache=True)
+def _slip_direction(dx, dyv):
+    """Direction phi [rad] of a slip that starts from rest: that of the tangential resultant
+    (dx, dyv) that the friction cone can no longer hold (PHYSICS.md §1, eq. 11).
+
+    With the isotropic base mass of cases I, II, IV and the gap model, the acceleration is then
+    parallel to the velocity's direction. In case III the superstructure's vertical inertia
+    makes the base mass anisotropic and the two differ by O((ub/R)^2); the direction turns
+    into line within the first instants of slip through phi' = a.e_perp / s.
+    """
+    return math.atan2(dyv, dx)
+
+
+@njit(cache=True)
+def _update_peaks(pk, d, phase):
+    ub = math.sqrt(d[D_QX] ** 2 + d[D_QY] ** 2)
+    pk[PK_UB] = max(pk[PK_UB], ub)
+    pk[PK_UBX] = max(pk[PK_UBX], abs(d[D_QX]))
+    pk[PK_V] = max(pk[PK_V], math.sqrt(d[D_VX] ** 2 + d[D_VY] ** 2))
+    pk[PK_F] = max(pk[PK_F], math.sqrt(d[D_FX] ** 2 + d[D_FY] ** 2))
+    N = d[D_N] if phase != FLIGHT else 0.0
+    pk[PK_NMAX] = max(pk[PK_NMAX], N)
+    pk[PK_NMIN] = min(pk[PK_NMIN], N)
+
+
+@njit(cache=True)
+def _contact_phase(t, y, par, ag, dt_rec, dy, d):
+    """Phase of a base at rest tangentially (s = 0): stick if the cone holds it, else slip."""
+    y[Y_V1] = 0.0
+    evaluate(t, y, STICK, par, ag, dt_rec, dy, d)
+    if d[D_EV_A] <= 0.0:
+        return STICK
+    y[Y_V2] = _slip_direction(d[D_DRIVEX], d[D_DRIVEY])
+    evaluate(t, y, SLIP, par, ag, dt_rec, dy, d)
+    if dy[Y_V1] <= 0.0:
+        return STICK  # on the cone's boundary the slip cannot start
+    return SLIP
+
+
+@njit(cache=True)
+def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_steps,
+              max_events, align_samples):
+    """Integrate from t = 0 to t_end. See the module docstring.
+
+    Returns
+    -------
+    status : int
+    t_reached : float
+    Y : (n_out x NY) states at t_out ; D : (n_out x ND) diagnostics ; P : (n_out,) phases
+    peaks : (NPK,) ; ev_t, ev_kind : event log (first n_ev entries) ; counters (3,)
+    """
+    n_out = t_out.shape[0]
+    Y = np.zeros((n_out, NY))
+    D = np.zeros((n_out, ND))
+    P = np.zeros(n_out, dtype=np.int64)
+    peaks = np.zeros(NPK)
+    peaks[PK_NMIN] = np.inf
+    peaks[PK_NNEG_T] = -1.0
+    ev_t = np.zeros(max_events)
+    ev_kind = np.zeros(max_events, dtype=np.int64)
+    counters = np.zeros(3, dtype=np.int64)  # steps, rejected, events
+    case = int(par[P_CASE])
+    R = par[P_R]
+
+    K = np.zeros((7, NY))
+    y = y0.copy()
+    ynew = np.zeros(NY)
+    err = np.zeros(NY)
+    f0 = np.zeros(NY)
+    f1 = np.zeros(NY)
+    d0 = np.zeros(ND)
+    d1 = np.zeros(ND)
+    dtmp = np.zeros(ND)
+    dy = np.zeros(NY)
+    ytmp = np.zeros(NY)
+    ga0 = np.zeros(2)
+    ga1 = np.zeros(2)
+    gat = np.zeros(2)
+
+    t = 0.0
+    phase = phase0
+    evaluate(t, y, phase, par, ag, dt_rec, f0, d0)
+    _update_peaks(peaks, d0, phase)
+    _event_values(phase, case, d0, ga0)
+    i_out = 0
+    while i_out < n_out and t_out[i_out] <= t:
+        Y[i_out] = y
+        D[i_out] = d0
+        P[i_out] = phase
+        i_out += 1
+
+    h = min(h_max, 1e-3)
+    n_ev = 0
+    status = OK
+    while t < t_end:
+        if counters[0] >= max_steps:
+            status = ERR_MAXSTEPS
+            break
+        # never step across a record sample or the end
+        t_stop = t_end
+        if align_samples:
+            k_next = math.floor(t / dt_rec * (1 + 1e-14) + 1e-9) + 1
+            t_stop = min(t_end, k_next * dt_rec)
+        hh = min(h, h_max, t_stop - t)
+        last = hh >= t_stop - t
+        if last:
+            hh = t_stop - t
+        if hh < 1e-13 * max(1.0, t):
+            if t_stop - t <= 1e-12:
+                t = t_stop  # numerically at the sample already
+                continue
+            status = ERR_STEP
+            break
+        _dp_step(t, y, f0, hh, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy)
+        # error norm (RMS of err / (atol + rtol |y|))
+        en = 0.0
+        finite = True
+        for i in range(NY):
+            if not math.isfinite(ynew[i]):
+                finite = False
+            sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+            en += (err[i] / sc) ** 2
+        en = math.sqrt(en / NY)
+        if not finite or not math.isfinite(en):
+            counters[1] += 1
+            h = hh * 0.2
+            if h < 1e-14:
+                status = ERR_NAN
+                break
+            continue
+        if en > 1.0:
+            counters[1] += 1
+            h = hh * max(0.2, 0.9 * en ** -0.2)
+            continue
+        counters[0] += 1
+        t1 = t + hh
+        if last:
+            t1 = t_stop
+        for i in range(NY):
+            f1[i] = K[6, i]
+        evaluate(t1, ynew, phase, par, ag, dt_rec, f1, d1)
+        _event_values(phase, case, d1, ga1)
+
+        # --- events: earliest sign change of ga (from <= 0 to > 0) within the step ----------
+        fired = -1
+        t_ev = t1
+        for e in range(2):
+            if ga0[e] <= 0.0 and ga1[e] > 0.0:
+                lo = t
+                hi = t1
+                while hi - lo > EVENT_TTOL * max(1.0, hi):
+                    mid = 0.5 * (lo + hi)
+                    _hermite(t, y, f0, t1, ynew, f1, mid, ytmp)
+                    evaluate(mid, ytmp, phase, par, ag, dt_rec, dy, dtmp)
+                    _event_values(phase, case, dtmp, gat)
+                    if gat[e] > 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                if hi < t_ev or fired < 0:
+                    t_ev = hi
+                    fired = e
+
+        t_seg_end = t_ev if fired >= 0 else t1
+        # outputs inside (t, t_seg_end]
+        while i_out < n_out and t_out[i_out] <= t_seg_end + 1e-12:
+            if t_out[i_out] >= t1 - 1e-12 and fired < 0:
+                Y[i_out] = ynew
+                D[i_out] = d1
+            else:
+                _hermite(t, y, f0, t1, ynew, f1, t_out[i_out], ytmp)
+                evaluate(t_out[i_out], ytmp, phase, par, ag, dt_rec, dy, dtmp)
+                Y[i_out] = ytmp
+                D[i_out] = dtmp
+            P[i_out] = phase
+            i_out += 1
+
+        # grow the step for next time
+        fac = 5.0 if en == 0.0 else min(5.0, max(0.2, 0.9 * en ** -0.2))
+        h_next = hh * fac
+
+        if fired < 0:
+            if phase == FLIGHT:
+                peaks[PK_UPLIFT] += t1 - t
+            t = t1
+            y[:] = ynew
+            if d1[D_SLAVED] > 0.5:
+                # keep the stored direction on the slow manifold it is slaved to
+                y[Y_V2] = math.atan2(d1[D_DRIVEY], d1[D_DRIVEX])
+            f0[:] = f1
+            d0[:] = d1
+            ga0[:] = ga1
+            _update_peaks(peaks, d0, phase)
+            h = h_next
+        else:
+            # fifth-order state at the event
+            he = t_ev - t
+            _dp_step(t, y, f0, he, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy)
+            if phase == FLIGHT:
+                peaks[PK_UPLIFT] += he
+            t = t_ev
+            y[:] = ynew
+            evaluate(t, y, phase, par, ag, dt_rec, f0, d0)
+            _update_peaks(peaks, d0, phase)
+            if n_ev >= max_events:
+                status = ERR_EVENTS
+                break
+            kind = -1
+            if fired == 1:
+                # liftoff: the gap force reached zero (PHYSICS.md §3)
+                vx = vy = 0.0
+                if phase == SLIP:
+                    vx = y[Y_V1] * math.cos(y[Y_V2])
+                    vy = y[Y_V1] * math.sin(y[Y_V2])
+                y[Y_V1] = vx
+                y[Y_V2] = vy
+                # the spring's energy at liftoff leaves the contact with the force cut
+                y[Y_EGAP] += 0.5 * par[P_KV] * y[Y_DL] ** 2
+                phase = FLIGHT
+                kind = EV_LIFTOFF
+            elif phase == SLIP:
+                # speed reached zero: stick, or slip again along the tangential resultant
+                y[Y_V1] = 0.0
+                phase = _contact_phase(t, y, par, ag, dt_rec, dy, d0)
+                kind = EV_STICK if phase == STICK else EV_SLIP
+            elif phase == STICK:
+                y[Y_V1] = 0.0
+                evaluate(t, y, STICK, par, ag, dt_rec, dy, d0)
+                y[Y_V2] = _slip_direction(d0[D_DRIVEX], d0[D_DRIVEY])
+                phase = SLIP
+                kind = EV_SLIP
+            else:
+                # impact: contact resumes with the plan velocity it lands with
+                vx = y[Y_V1]
+                vy = y[Y_V2]
+                s = math.sqrt(vx * vx + vy * vy)
+                if s > 0.0:
+                    y[Y_V1] = s
+                    y[Y_V2] = math.atan2(vy, vx)
+                    phase = SLIP
+                else:
+                    phase = _contact_phase(t, y, par, ag, dt_rec, dy, d0)
+                kind = EV_IMPACT
+            ev_t[n_ev] = t
+            ev_kind[n_ev] = kind
+            n_ev += 1
+            evaluate(t, y, phase, par, ag, dt_rec, f0, d0)
+            _event_values(phase, case, d0, ga0)
+            # the event function of the new phase starts at (numerically) zero: count it
+            # as not yet fired
+            for e in range(2):
+                if ga0[e] > 0.0 and ga0[e] < 1e-9 * (1.0 + abs(ga0[e])):
+                    ga0[e] = 0.0
+            h = max(min(h_next, he if he > 0 else h_next), 1e-6)
+        # checks
+        if d0[D_N] < 0.0 and phase != FLIGHT and case != CASE_PHYSICAL:
+            if peaks[PK_NNEG_T] < 0.0:
+                peaks[PK_NNEG_T] = t
+        if (case >= CASE_III) and (y[0] * y[0] + y[1] * y[1] >= R * R * 0.999999):
+            status = ERR_OFFDISH
+            break
+    counters[2] = n_ev
+    # fill any outputs left (only when stopped early they stay zero; the caller trims)
+    return status, t, Y[:i_out], D[:i_out], P[:i_out], peaks, ev_t[:n_ev], ev_kind[:n_ev], \
+        counters

@@ -1,0 +1,238 @@
+"""Public entry point of the reference solver: :func:`simulate`.
+
+Builds the parameter and state arrays of :mod:`reference_solver.equations` from a
+:class:`fps_mj.scenario.Structure` and a :class:`fps_mj.ground_motion.GroundMotion`, runs the
+compiled event-driven integrator, and packs a :class:`fps_mj.results.SimulationResult`.
+Imports nothing of MuJoCo.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from fps_mj.results import SimulationResult, Status, compute_peaks
+from fps_mj.scenario import G, ParameterError, Structure
+
+from . import equations as eq
+from . import integrator as itg
+
+CASES = tuple(eq.CASE_CODES)
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceSettings:
+    """Numerical settings of the reference solver.
+
+    Parameters
+    ----------
+    rtol : float
+        Relative tolerance of the Dormand-Prince error control [-]. The default 1e-8 is
+        converged: tightening it 10x changes the peaks by far less than 0.1 %
+        (tests/test_reference_convergence.py).
+    h_max : float
+        Largest step [s]. Steps never cross a record sample either.
+    max_steps : int
+        Step budget; exceeding it fails the run.
+    slip_direction_speed : float
+        Slip speed [m/s] below which the 2-D slip direction is taken on its slow manifold
+        (the direction of the tangential drive), where its relaxation is too stiff to follow
+        explicitly (see :func:`reference_solver.equations.slip_direction`).
+    max_events : int
+        Event budget (stick-slip changes, liftoffs, impacts); exceeding it fails the run.
+    """
+
+    rtol: float = 1e-8
+    h_max: float = 0.01
+    slip_direction_speed: float = 1e-6
+    max_steps: int = 5_000_000
+    max_events: int = 200_000
+
+    def __post_init__(self) -> None:
+        if not (0 < self.rtol < 1e-2):
+            raise ParameterError(f"rtol must be in (0, 1e-2), got {self.rtol!r}")
+        if not self.h_max > 0:
+            raise ParameterError(f"h_max must be > 0, got {self.h_max!r}")
+
+
+def _params(structure: Structure, case: int, settings: ReferenceSettings) -> np.ndarray:
+    p = np.zeros(eq.NP)
+    p[eq.P_SSLAVE] = settings.slip_direction_speed
+    p[eq.P_CASE] = case
+    p[eq.P_RIGID] = 1.0 if structure.rigid else 0.0
+    p[eq.P_MS] = structure.m_s
+    p[eq.P_MB] = structure.m_b
+    if not structure.rigid:
+        p[eq.P_K] = structure.k
+        p[eq.P_C] = structure.c
+        p[eq.P_KZ] = structure.kz
+        p[eq.P_CZ] = structure.cz
+        # static compression of the columns under the superstructure's weight
+        p[eq.P_UZ0] = -structure.m_s * G / structure.kz if case >= eq.CASE_IV else 0.0
+    p[eq.P_MU] = structure.mu
+    p[eq.P_R] = structure.R
+    p[eq.P_KV] = structure.kv_eff
+    p[eq.P_CV] = structure.cv
+    p[eq.P_G] = G
+    p[eq.P_W] = structure.W
+    return p
+
+
+def _initial_state(structure: Structure, case: int, ub0: float, par: np.ndarray) -> np.ndarray:
+    """At rest at plan position (ub0, 0), in static equilibrium vertically."""
+    y = np.zeros(eq.NY)
+    R = structure.R
+    y[eq.Y_XB] = ub0
+    zb = 0.0
+    nz = 1.0
+    if case >= eq.CASE_III:
+        zb, _, _, _, nz = eq.sphere_geometry(ub0, 0.0, R)
+    if case == eq.CASE_PHYSICAL:
+        # gap pre-compression under the normal component of the weight
+        y[eq.Y_DL] = structure.W * nz / structure.kv_eff
+        zb = R - (R + y[eq.Y_DL]) * nz
+    if not structure.rigid:
+        y[eq.Y_XS] = ub0
+        if case >= eq.CASE_IV:
+            y[eq.Y_ZS] = zb + par[eq.P_UZ0]
+    return y
+
+
+def _check_inputs(structure, motion, case, ub0, output_dt):
+    if case not in eq.CASE_CODES:
+        raise ParameterError(f"case must be one of {', '.join(CASES)}, got {case!r}")
+    if not isinstance(structure, Structure):
+        raise ParameterError(f"structure must be a Structure, got {type(structure).__name__}")
+    if not (isinstance(output_dt, (int, float)) and output_dt > 0 and math.isfinite(output_dt)):
+        raise ParameterError(f"output_dt must be > 0 [s], got {output_dt!r}")
+    if not math.isfinite(ub0) or abs(ub0) >= 0.9 * structure.R:
+        raise ParameterError(f"ub0 must be finite and well inside the dish (|ub0| < 0.9 R = "
+                             f"{0.9 * structure.R:g} m), got {ub0!r}")
+    accel = np.asarray(motion.accel, dtype=float)
+    if accel.ndim != 2 or accel.shape[1] != 3 or accel.shape[0] < 2:
+        raise ParameterError(f"motion.accel must be (n x 3) with n >= 2, got {accel.shape}")
+    if not np.all(np.isfinite(accel)):
+        raise ParameterError("motion.accel holds NaN or inf samples")
+    if not motion.dt > 0:
+        raise ParameterError(f"motion.dt must be > 0 [s], got {motion.dt!r}")
+    return accel
+
+
+def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0,
+             output_dt: float = 0.005, settings: ReferenceSettings | None = None
+             ) -> SimulationResult:
+    """Simulate the single-storey FPS system of PHYSICS.md §1 under a ground motion.
+
+    Parameters
+    ----------
+    structure : Structure
+        Physical parameters (SI).
+    motion : fps_mj.ground_motion.GroundMotion
+        Ground acceleration, ``accel`` (n x 3) [m/s^2] sampled at ``dt`` [s]. The simulation
+        runs over the record, t in [0, (n - 1) dt]; the input is linear between samples.
+    case : {"I", "II", "III", "IV", "physical"}
+        Model case of the paper's Table I, or the physical gap model (§3). In cases I and II
+        the vertical component enters only through N (case II); case I ignores it.
+    ub0 : float
+        Initial isolator displacement along x [m]; the system starts at rest.
+    output_dt : float
+        Interval of the output samples [s]. Peaks are taken over every internal step.
+    settings : ReferenceSettings, optional
+
+    Returns
+    -------
+    SimulationResult
+        With ``status`` FAILED and a message if the integration failed; never NaN silently.
+    """
+    settings = settings or ReferenceSettings()
+    accel = _check_inputs(structure, motion, case, ub0, output_dt)
+    code = eq.CASE_CODES[case]
+    par = _params(structure, code, settings)
+    y0 = _initial_state(structure, code, ub0, par)
+    dt_rec = float(motion.dt)
+    t_end = (accel.shape[0] - 1) * dt_rec
+    n_out = int(math.floor(t_end / output_dt + 1e-9)) + 1
+    t_out = np.arange(n_out) * output_dt
+
+    # absolute tolerances: rtol times the scale of each state component
+    L = 0.01 * structure.R  # [m]
+    scales = np.full(eq.NY, L)
+    scales[[eq.Y_V1, eq.Y_DLD, eq.Y_VSX, eq.Y_VSY, eq.Y_VSZ]] = L  # [m/s] over ~1 s
+    scales[eq.Y_V2] = 1.0  # [rad]
+    scales[eq.Y_DL] = structure.W / structure.kv_eff * 0.1
+    scales[eq.Y_DLD] = scales[eq.Y_DL] * 10
+    scales[eq.Y_EIN:] = structure.W * L
+    atol = settings.rtol * scales
+
+    dy = np.zeros(eq.NY)
+    d = np.zeros(eq.ND)
+    phase0 = itg._contact_phase(0.0, y0, par, accel, dt_rec, dy, d)
+    align = bool(np.any(accel != 0.0))
+
+    wall0 = time.perf_counter()
+    (status, t_reached, Y, D, P, peaks, ev_t, ev_kind, counters) = itg.integrate(
+        par, accel, dt_rec, t_end, y0, phase0, t_out, settings.rtol, atol, settings.h_max,
+        settings.max_steps, settings.max_events, align)
+    wall = time.perf_counter() - wall0
+
+    warnings: list[str] = []
+    if peaks[itg.PK_NNEG_T] >= 0:
+        warnings.append(
+            f"N < 0 from t = {peaks[itg.PK_NNEG_T]:.4f} s: the bearing would lift off, which "
+            f"case {case} cannot represent (its contact is bilateral); use case 'physical'")
+    ok = status == itg.OK and Y.shape[0] == n_out
+    message = itg.STATUS_MESSAGES[status]
+    if status != itg.OK:
+        message = f"reference solver failed at t = {t_reached:.6g} s: {message}"
+
+    ub = D[:, [eq.D_QX, eq.D_QY, eq.D_QZ]]
+    energy = _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok)
+    peaks_d = compute_peaks(
+        ub_h_norm_max=peaks[itg.PK_UB], ubx_max=peaks[itg.PK_UBX], V_max=peaks[itg.PK_V],
+        f_max=peaks[itg.PK_F], N_max=peaks[itg.PK_NMAX], N_min=peaks[itg.PK_NMIN],
+        uplift_s=peaks[itg.PK_UPLIFT], structure=structure)
+    if not ok:
+        peaks_d = {k: float("nan") for k in peaks_d}
+    params = {**structure.as_dict(), "case": case, "ub0": ub0, "output_dt": output_dt,
+              "record_dt": dt_rec, "duration": t_end,
+              **{f"solver_{k}": v for k, v in dataclasses.asdict(settings).items()},
+              "solver_steps": int(counters[0]), "solver_rejected": int(counters[1]),
+              "solver": "Dormand-Prince 5(4), event-located stick/slip/flight"}
+    events = [{"t": float(t), "kind": itg.EVENT_NAMES[k]} for t, k in zip(ev_t, ev_kind)]
+    return SimulationResult(
+        t=t_out[: Y.shape[0]], ub=ub, vb=D[:, [eq.D_QDX, eq.D_QDY, eq.D_QDZ]],
+        u=D[:, [eq.D_UX, eq.D_UY, eq.D_UZ]], N=D[:, eq.D_N].copy(),
+        f=D[:, [eq.D_FX, eq.D_FY]], f_mu=D[:, [eq.D_FMX, eq.D_FMY, eq.D_FMZ]],
+        f_pend=D[:, [eq.D_FPX, eq.D_FPY]], V=D[:, [eq.D_VX, eq.D_VY]], phase=P.copy(),
+        peaks=peaks_d, energy=energy, status=Status.SUCCESS if ok else Status.FAILED,
+        message=message, engine="reference", case=case, params=params, warnings=warnings,
+        wall_s=wall, events=events,
+    )
+
+
+def _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok) -> dict:
+    """Energy terms at the end of the run [J] (PHYSICS.md §7)."""
+    if not ok or Y.shape[0] == 0:
+        return {k: float("nan") for k in ("input", "kinetic", "potential", "friction",
+                                          "viscous", "impact", "residual",
+                                          "relative_residual")}
+    dy = np.zeros(eq.NY)
+    d_start = np.zeros(eq.ND)
+    d_end = np.zeros(eq.ND)
+    eq.evaluate(0.0, y0, phase0, par, accel, dt_rec, dy, d_start)
+    y1 = Y[-1]
+    eq.evaluate(float(t_out[Y.shape[0] - 1]), y1, int(P[-1]), par, accel, dt_rec, dy, d_end)
+    e_in = y1[eq.Y_EIN]
+    kin = d_end[eq.D_EKIN] - d_start[eq.D_EKIN]
+    pot = d_end[eq.D_EPOT] - d_start[eq.D_EPOT]
+    fric = y1[eq.Y_EFRIC]
+    visc = y1[eq.Y_EVISC]
+    gap = y1[eq.Y_EGAP]
+    residual = e_in - (kin + pot + fric + visc + gap)
+    scale = max(abs(e_in), fric + visc + gap, 1e-300)
+    return {"input": e_in, "kinetic": kin, "potential": pot, "friction": fric,
+            "viscous": visc, "impact": gap, "residual": residual,
+            "relative_residual": residual / scale}
