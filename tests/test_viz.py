@@ -317,3 +317,25 @@ needs_reference = pytest.mark.skipif(not _has("reference_solver"),
                                      reason="reference_solver not importable yet")
 needs_mujoco = pytest.mark.skipif(not _has("fps_mj.mujoco_engine"),
                                   reason="fps_mj.mujoco_engine not importable yet")
+
+
+@needs_reference
+def test_simulate_rrd_logs_the_run_written_to_csv(tmp_path):
+    """``fps-mj simulate --rrd``: N/W in the recording equals N/W of timeseries.csv, whose
+    values are written with repr (exact float64), at the csv's times."""
+    from fps_mj.cli import main
+    from fps_mj.results import read_timeseries
+
+    rrd = tmp_path / "run.rrd"
+    rc = main(["simulate", "--engine", "reference", "--record", "pulse", "--pulse-amp", "0.3",
+               "--duration", "3", "--out", str(tmp_path / "out"), "--rrd", str(rrd)])
+    ts = read_timeseries(tmp_path / "out" / "timeseries.csv")
+    assert rrd.exists()
+    data = read_rrd(rrd)
+    s = Structure()
+    t_ns, n_over_w = scalars(data, "/reference/plots/N_over_W")
+    np.testing.assert_array_equal(t_ns, np.round(ts["t"] * 1e9).astype(np.int64))
+    np.testing.assert_array_equal(n_over_w, ts["N"] / s.W)
+    for e in RUN_ENTITIES:
+        assert (f"/reference/{e}", False) in data
+    assert rc == 0, "the reference run of a 0.3 g pulse succeeds"

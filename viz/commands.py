@@ -12,6 +12,12 @@ import sys
 from pathlib import Path
 
 ENGINES = ("reference", "mujoco")
+
+
+class _CommandError(ValueError):
+    """Bad command-line input; the message names the flag. A ValueError, so that
+    ``fps_mj.cli.main`` prints it as a one-line error and exits 2 (also under
+    ``python -m fps_mj.cli``, where cli.CLIError is a second class)."""
 _SINK_FLAGS = ("save", "spawn", "connect", "serve", "stdout")
 
 
@@ -62,27 +68,29 @@ def _add_sink_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _parse_engines(text: str) -> tuple[str, ...]:
-    from fps_mj.cli import CLIError
-
     engines = tuple(e.strip() for e in text.split(",") if e.strip())
     bad = [e for e in engines if e not in ENGINES]
     if not engines or bad or len(set(engines)) != len(engines):
-        raise CLIError(f"--engines must be distinct names among {', '.join(ENGINES)}, "
+        raise _CommandError(f"--engines must be distinct names among {', '.join(ENGINES)}, "
                        f"got {text!r}")
+    if "mujoco" in engines:
+        from .demos import mujoco_available
+
+        if not mujoco_available():
+            raise _CommandError("--engines: the mujoco engine is not available here "
+                           "(fps_mj.mujoco_engine cannot be imported); use --engines reference")
     return engines
 
 
 def _check_sink(args: argparse.Namespace) -> None:
-    from fps_mj.cli import CLIError
-
     given = [f for f in _SINK_FLAGS if getattr(args, f, None) not in (None, False)]
     if len(given) > 1:
-        raise CLIError("give at most one of --save, --spawn, --connect, --serve, --stdout; got "
+        raise _CommandError("give at most one of --save, --spawn, --connect, --serve, --stdout; got "
                        + ", ".join(f"--{f}" for f in given))
     if args.save is not None and Path(args.save).suffix != ".rrd":
-        raise CLIError(f"--save must name a .rrd file, got {args.save!r}")
+        raise _CommandError(f"--save must name a .rrd file, got {args.save!r}")
     if args.url is not None and not args.connect:
-        raise CLIError("--url needs --connect")
+        raise _CommandError("--url needs --connect")
 
 
 def _open_sink(args: argparse.Namespace, rec, blueprint) -> None:
@@ -104,12 +112,25 @@ def _open_sink(args: argparse.Namespace, rec, blueprint) -> None:
     # --headless alone: nothing is shown or written (rerun's convention).
 
 
-def _log_and_close(args, runs, structure, *, notes: str, recording_name: str) -> None:
+def _open_recording(args, run_names, *, recording_name: str):
+    """A new recording with the sink of the flags attached; _CommandError if the sink fails."""
     from .blueprint import build_blueprint
-    from .recording import log_runs, new_recording
+    from .recording import new_recording
 
     rec = new_recording(recording_name=recording_name)
-    _open_sink(args, rec, build_blueprint([n for n, _ in runs]))
+    try:
+        _open_sink(args, rec, build_blueprint(run_names))
+    except (RuntimeError, OSError) as exc:
+        flag = next((f"--{f}" for f in _SINK_FLAGS if getattr(args, f, None) not in (None, False)),
+                    "--spawn (the default)")
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise _CommandError(f"{flag}: {first}") from None
+    return rec
+
+
+def _log_and_close(args, rec, runs, structure, *, notes: str) -> None:
+    from .recording import log_runs
+
     try:
         log_runs(rec, runs, structure, notes=notes)
         rec.flush()
@@ -122,12 +143,11 @@ def _log_and_close(args, runs, structure, *, notes: str, recording_name: str) ->
 
 
 def _report(command: str, runs, args) -> int:
+    if args.save is not None:
+        print(f"fps-mj {command}: logged {', '.join(n for n, _ in runs)} -> {args.save}")
     failed = [(n, r) for n, r in runs if not r.success]
     for name, result in failed:
         print(f"fps-mj {command}: {name} run failed: {result.message}", file=sys.stderr)
-    if args.save is not None:
-        done = ", ".join(n for n, _ in runs)
-        print(f"fps-mj {command}: logged {done} -> {args.save}")
     return 2 if failed else 0
 
 
@@ -138,22 +158,30 @@ def _cmd_view(args: argparse.Namespace) -> int:
     engines = _parse_engines(args.engines)
     structure = structure_from_args(args)
     motion = motion_from_args(args)
-    runs = [(engine, run_engine(engine, args.case, structure, motion, ub0=args.ub0,
-                                output_dt=args.output_dt))
-            for engine in engines]
     label = f"record {args.record} ({args.components}), reference case {args.case}"
-    _log_and_close(args, runs, structure, notes=f"# fps-mj view\n\n{label}\n",
-                   recording_name=f"fps-mj view: {label}")
+    rec = _open_recording(args, engines, recording_name=f"fps-mj view: {label}")
+    try:
+        runs = [(engine, run_engine(engine, args.case, structure, motion, ub0=args.ub0,
+                                    output_dt=args.output_dt))
+                for engine in engines]
+    except BaseException:
+        rec.disconnect()
+        raise
+    _log_and_close(args, rec, runs, structure, notes=f"# fps-mj view\n\n{label}\n")
     return _report("view", runs, args)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .demos import DEMOS, run_demo
+    from .demos import DEMOS, default_engines, run_demo
 
     _check_sink(args)
     demo = DEMOS[args.name]
-    engines = _parse_engines(args.engines) if args.engines is not None else None
-    runs = run_demo(demo, engines=engines)
-    _log_and_close(args, runs, demo.make_structure(), notes=demo.notes,
-                   recording_name=f"fps-mj demo: {demo.title}")
+    engines = _parse_engines(args.engines) if args.engines is not None else default_engines()
+    rec = _open_recording(args, engines, recording_name=f"fps-mj demo: {demo.title}")
+    try:
+        runs = run_demo(demo, engines=engines)
+    except BaseException:
+        rec.disconnect()
+        raise
+    _log_and_close(args, rec, runs, demo.make_structure(), notes=demo.notes)
     return _report("demo", runs, args)

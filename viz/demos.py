@@ -137,6 +137,11 @@ def mujoco_available() -> bool:
     return True
 
 
+def default_engines() -> tuple[str, ...]:
+    """The reference solver, and MuJoCo when it can be imported."""
+    return ("reference", "mujoco") if mujoco_available() else ("reference",)
+
+
 def run_demo(demo: Demo, *, engines: tuple[str, ...] | None = None
              ) -> list[tuple[str, SimulationResult]]:
     """Simulate a demo with each engine.
@@ -155,7 +160,7 @@ def run_demo(demo: Demo, *, engines: tuple[str, ...] | None = None
     from fps_mj.cli import run_engine
 
     if engines is None:
-        engines = ("reference", "mujoco") if mujoco_available() else ("reference",)
+        engines = default_engines()
     structure = demo.make_structure()
     motion = demo.make_motion()
     return [(engine, run_engine(engine, demo.reference_case, structure, motion, ub0=demo.ub0,

@@ -1,0 +1,115 @@
+"""Cost of logging a run to rerun: ``fps-mj simulate`` with and without ``--rrd``.
+
+Issue 5 asks that logging a 40 s run at the output rate adds less than 20 % to the run's wall
+time. Two measurements, both as ratios against a baseline measured in the same session:
+
+1. end to end: the wall time of the ``fps-mj simulate`` command (a fresh process: imports, the
+   solve, writing timeseries.csv and summary.json) with ``--rrd FILE.rrd`` over the same command
+   without it. Repeats alternate between the two so that drifting machine load hits both alike;
+   the median of each is reported.
+2. in process, imports excluded: the time of ``viz.recording.save_single`` over the time of
+   the solve (``run_engine``) in one warm process.
+
+Usage::
+
+    python benchmarks/bench_viz.py [--engine reference|mujoco] [--record corralitos]
+                                   [--duration 40] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _simulate_cmd(args, out: Path, rrd: Path | None) -> list[str]:
+    cmd = [sys.executable, "-m", "fps_mj.cli", "simulate", "--engine", args.engine,
+           "--record", args.record, "--duration", str(args.duration),
+           "--output-dt", str(args.output_dt), "--out", str(out)]
+    if args.case:
+        cmd += ["--case", args.case]
+    if rrd is not None:
+        cmd += ["--rrd", str(rrd)]
+    return cmd
+
+
+def end_to_end(args, tmp: Path) -> dict:
+    walls: dict[str, list[float]] = {"plain": [], "rrd": []}
+    rrd = tmp / "run.rrd"
+    subprocess.run(_simulate_cmd(args, tmp / "warm", rrd), check=True, capture_output=True)
+    for k in range(args.repeats):
+        for kind in ("plain", "rrd") if k % 2 == 0 else ("rrd", "plain"):
+            cmd = _simulate_cmd(args, tmp / f"{kind}{k}", rrd if kind == "rrd" else None)
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True)
+            walls[kind].append(time.perf_counter() - t0)
+    plain, with_rrd = statistics.median(walls["plain"]), statistics.median(walls["rrd"])
+    return {"plain_s": plain, "rrd_s": with_rrd, "ratio": with_rrd / plain,
+            "plain_all_s": walls["plain"], "rrd_all_s": walls["rrd"],
+            "rrd_bytes": rrd.stat().st_size}
+
+
+def in_process(args, tmp: Path) -> dict:
+    from fps_mj import ground_motion
+    from fps_mj.cli import run_engine
+    from fps_mj.scenario import Structure
+    from viz import recording
+
+    structure = Structure()
+    motion = ground_motion.load_record(args.record, duration=args.duration)
+    run_engine(args.engine, args.case or "IV", structure, motion, ub0=0.0,
+               output_dt=args.output_dt)  # JIT and caches warm
+    recording.save_single(run_engine(args.engine, args.case or "IV", structure, motion,
+                                     ub0=0.0, output_dt=args.output_dt),
+                          structure, tmp / "warm.rrd")  # rerun imported, sink thread started
+    solve, log = [], []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        result = run_engine(args.engine, args.case or "IV", structure, motion, ub0=0.0,
+                            output_dt=args.output_dt)
+        t1 = time.perf_counter()
+        recording.save_single(result, structure, tmp / "inproc.rrd")
+        t2 = time.perf_counter()
+        solve.append(t1 - t0)
+        log.append(t2 - t1)
+    s, lg = statistics.median(solve), statistics.median(log)
+    return {"solve_s": s, "log_s": lg, "ratio": (s + lg) / s, "samples": len(result.t),
+            "status": result.status.value}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
+    p.add_argument("--case", default=None, help="reference case (default IV)")
+    p.add_argument("--record", default="corralitos")
+    p.add_argument("--duration", type=float, default=40.0, help="simulated time [s]")
+    p.add_argument("--output-dt", type=float, default=0.005, help="output interval [s]")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--json", default=None, help="also write the figures to this file")
+    args = p.parse_args(argv)
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        e2e = end_to_end(args, tmp)
+        inp = in_process(args, tmp)
+    report = {"engine": args.engine, "record": args.record, "duration_s": args.duration,
+              "output_dt_s": args.output_dt, "repeats": args.repeats,
+              "end_to_end": e2e, "in_process": inp}
+    print(f"{args.engine}, {args.record}, {args.duration:g} s at {args.output_dt:g} s "
+          f"({inp['samples']} samples, status {inp['status']}), median of {args.repeats}:")
+    print(f"  end to end: simulate {e2e['plain_s']:.3f} s, with --rrd {e2e['rrd_s']:.3f} s, "
+          f"ratio {e2e['ratio']:.3f} (.rrd {e2e['rrd_bytes'] / 1e6:.1f} MB)")
+    print(f"  in process: solve {inp['solve_s']:.3f} s, save_single {inp['log_s']:.3f} s, "
+          f"ratio {inp['ratio']:.3f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
