@@ -28,7 +28,7 @@ from numba import njit
 from .equations import (
     CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL, D_DRIVEX, D_DRIVEY, D_SLAVED, D_EV_A, D_EV_B,
     D_FX, D_FY, D_N, D_QX, D_QY, D_VX, D_VY, FLIGHT, ND, NY, P_CASE, P_KV, P_R, SLIP, STICK,
-    Y_DL, Y_EGAP, Y_V1, Y_V2, evaluate,
+    Y_DL, Y_DLD, Y_EGAP, Y_V1, Y_V2, evaluate,
 )
 
 # Event kinds recorded in the event log.
@@ -167,7 +167,9 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
     status : int
     t_reached : float
     Y : (n_out x NY) states at t_out ; D : (n_out x ND) diagnostics ; P : (n_out,) phases
-    peaks : (NPK,) ; ev_t, ev_kind : event log (first n_ev entries) ; counters (3,)
+    peaks : (NPK,) ; ev_t, ev_kind, ev_state : event log (first n_ev entries; ev_state holds
+    ub_x, ub_y [m], the gap rate d(delta)/dt before the event [m/s] and N after it [N]) ;
+    counters (3,)
     """
     n_out = t_out.shape[0]
     Y = np.zeros((n_out, NY))
@@ -178,6 +180,7 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
     peaks[PK_NNEG_T] = -1.0
     ev_t = np.zeros(max_events)
     ev_kind = np.zeros(max_events, dtype=np.int64)
+    ev_state = np.zeros((max_events, 4))  # ub_x, ub_y, gap rate (before), N (after)
     counters = np.zeros(3, dtype=np.int64)  # steps, rejected, events
     case = int(par[P_CASE])
     R = par[P_R]
@@ -225,10 +228,11 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
         last = hh >= t_stop - t
         if last:
             hh = t_stop - t
-        if hh < 1e-13 * max(1.0, t):
-            if t_stop - t <= 1e-12:
-                t = t_stop  # numerically at the sample already
-                continue
+        floor = 1e-13 * max(1.0, t)
+        if t_stop - t <= floor:
+            t = t_stop  # numerically at the sample already
+            continue
+        if hh < floor:
             status = ERR_STEP
             break
         _dp_step(t, y, f0, hh, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy)
@@ -326,6 +330,9 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
                 status = ERR_EVENTS
                 break
             kind = -1
+            d0_qx = d0[D_QX]
+            d0_qy = d0[D_QY]
+            dld_before = y[Y_DLD]
             if fired == 1:
                 # liftoff: the gap force reached zero (PHYSICS.md §3)
                 vx = vy = 0.0
@@ -363,8 +370,12 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
                 kind = EV_IMPACT
             ev_t[n_ev] = t
             ev_kind[n_ev] = kind
-            n_ev += 1
+            ev_state[n_ev, 0] = d0_qx
+            ev_state[n_ev, 1] = d0_qy
+            ev_state[n_ev, 2] = dld_before
             evaluate(t, y, phase, par, ag, dt_rec, f0, d0)
+            ev_state[n_ev, 3] = d0[D_N] if phase != FLIGHT else 0.0
+            n_ev += 1
             _event_values(phase, case, d0, ga0)
             # the event function of the new phase starts at (numerically) zero: count it
             # as not yet fired
@@ -380,6 +391,12 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             status = ERR_OFFDISH
             break
     counters[2] = n_ev
-    # fill any outputs left (only when stopped early they stay zero; the caller trims)
-    return status, t, Y[:i_out], D[:i_out], P[:i_out], peaks, ev_t[:n_ev], ev_kind[:n_ev], \
-        counters
+    if status == OK:
+        # outputs at the end time itself, when the last step stopped within rounding of it
+        while i_out < n_out and t_out[i_out] <= t + 1e-9:
+            Y[i_out] = y
+            D[i_out] = d0
+            P[i_out] = phase
+            i_out += 1
+    return (status, t, Y[:i_out], D[:i_out], P[:i_out], peaks, ev_t[:n_ev], ev_kind[:n_ev],
+            ev_state[:n_ev], counters)

@@ -32,7 +32,9 @@ class ReferenceSettings:
     rtol : float
         Relative tolerance of the Dormand-Prince error control [-]. The default 1e-8 is
         converged: tightening it 10x changes the peaks by far less than 0.1 %
-        (tests/test_reference_convergence.py).
+        (tests/test_reference_consistency.py). Below about 1e-9 the explicit integrator may
+        hit its step floor where a 2-D stop swings the slip direction on its unstable side
+        (velocity against the drive); the run then fails with that message.
     h_max : float
         Largest step [s]. Steps never cross a record sample either.
     max_steps : int
@@ -147,6 +149,21 @@ def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0
     SimulationResult
         With ``status`` FAILED and a message if the integration failed; never NaN silently.
     """
+    return simulate_with_states(structure, motion, case=case, ub0=ub0, output_dt=output_dt,
+                                settings=settings)[0]
+
+
+def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0,
+                         output_dt: float = 0.005, settings: ReferenceSettings | None = None):
+    """As :func:`simulate`, and also the raw solver states for white-box checks.
+
+    Returns
+    -------
+    result : SimulationResult
+    states : dict
+        ``y`` (n x NY) state vectors and ``phase`` (n,) at the output times, ``par`` the
+        parameter array, ``accel`` (m x 3) and ``dt`` the input as the solver saw it.
+    """
     settings = settings or ReferenceSettings()
     accel = _check_inputs(structure, motion, case, ub0, output_dt)
     code = eq.CASE_CODES[case]
@@ -173,7 +190,7 @@ def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0
     align = bool(np.any(accel != 0.0))
 
     wall0 = time.perf_counter()
-    (status, t_reached, Y, D, P, peaks, ev_t, ev_kind, counters) = itg.integrate(
+    (status, t_reached, Y, D, P, peaks, ev_t, ev_kind, ev_state, counters) = itg.integrate(
         par, accel, dt_rec, t_end, y0, phase0, t_out, settings.rtol, atol, settings.h_max,
         settings.max_steps, settings.max_events, align)
     wall = time.perf_counter() - wall0
@@ -201,8 +218,10 @@ def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0
               **{f"solver_{k}": v for k, v in dataclasses.asdict(settings).items()},
               "solver_steps": int(counters[0]), "solver_rejected": int(counters[1]),
               "solver": "Dormand-Prince 5(4), event-located stick/slip/flight"}
-    events = [{"t": float(t), "kind": itg.EVENT_NAMES[k]} for t, k in zip(ev_t, ev_kind)]
-    return SimulationResult(
+    events = [{"t": float(t), "kind": itg.EVENT_NAMES[k], "ub_x": float(es[0]),
+               "ub_y": float(es[1]), "gap_rate": float(es[2]), "N_after": float(es[3])}
+              for t, k, es in zip(ev_t, ev_kind, ev_state)]
+    result = SimulationResult(
         t=t_out[: Y.shape[0]], ub=ub, vb=D[:, [eq.D_QDX, eq.D_QDY, eq.D_QDZ]],
         u=D[:, [eq.D_UX, eq.D_UY, eq.D_UZ]], N=D[:, eq.D_N].copy(),
         f=D[:, [eq.D_FX, eq.D_FY]], f_mu=D[:, [eq.D_FMX, eq.D_FMY, eq.D_FMZ]],
@@ -211,6 +230,7 @@ def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0
         message=message, engine="reference", case=case, params=params, warnings=warnings,
         wall_s=wall, events=events,
     )
+    return result, {"y": Y, "phase": P, "par": par, "accel": accel, "dt": dt_rec}
 
 
 def _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok) -> dict:

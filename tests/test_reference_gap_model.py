@@ -1,0 +1,79 @@
+"""The physical gap model (PHYSICS.md §3): no-uplift limit, restitution, flight kinematics."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import reference_solver as rs
+from fps_mj import ground_motion as gm
+from fps_mj.scenario import G, Structure
+
+
+def test_stiff_gap_without_uplift_matches_case_IV():
+    m = gm.load_record("corralitos")
+    s = Structure()  # default kv: static deflection 0.1 mm
+    r4 = rs.simulate(s, m, case="IV")
+    rp = rs.simulate(s, m, case="physical")
+    assert r4.success and rp.success
+    assert rp.peaks["uplift_s"] == 0.0  # no uplift under Corralitos
+    for k in ("ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W", "N_max_over_W"):
+        # issue 2: within 1 % on peaks
+        assert rp.peaks[k] == pytest.approx(r4.peaks[k], rel=1e-2), k
+
+
+def _rigid_contact_flight(A, T):
+    """Closed-form flight of a rigid block launched by a vertical full-sine pulse
+    a_gz = A g sin(2 pi t / T): liftoff when a_gz = -g, then z'' = -g - a_gz(t) relative to the
+    ground from z = z' = 0, until z = 0 again. Returns (t_liftoff, flight time) [s]."""
+    w = 2 * math.pi / T
+    tl = T / 2 + math.asin(1 / A) / w
+
+    def z(t):
+        tt = min(t, T)
+        zz = -G * (tt - tl) ** 2 / 2 + A * G / w * (
+            (math.sin(w * tt) - math.sin(w * tl)) / w - math.cos(w * tl) * (tt - tl))
+        if t > T:
+            vT = -G * (T - tl) + A * G / w * (math.cos(w * T) - math.cos(w * tl))
+            zz += vT * (t - T) - G * (t - T) ** 2 / 2
+        return zz
+
+    ts = np.linspace(tl + 1e-4, tl + 10, 100_000)
+    zs = np.array([z(t) for t in ts])
+    i = np.argmax(zs < 0)
+    return tl, brentq(z, ts[i - 1], ts[i], xtol=1e-14) - tl
+
+
+@pytest.mark.parametrize("A,T", [(2.0, 1.0), (1.5, 0.5), (3.0, 0.3)])
+def test_vertical_pulse_beyond_g_gives_flight_with_free_flight_time(A, T):
+    s = Structure(T0=0.0)
+    r = rs.simulate(s, gm.pulse("z", A, T, duration=T + 1.5), case="physical", output_dt=0.001)
+    assert r.success, r.message
+    lift = [e for e in r.events if e["kind"] == "liftoff"]
+    imp = [e for e in r.events if e["kind"] == "impact"]
+    assert lift and imp
+    tl, t_flight = _rigid_contact_flight(A, T)
+    # issue 2: the flight time matches free-flight kinematics within 2 %
+    assert imp[0]["t"] - lift[0]["t"] == pytest.approx(t_flight, rel=2e-2)
+    # N = 0 throughout the flight, and positive on both sides of it
+    inside = (r.t > lift[0]["t"]) & (r.t < imp[0]["t"])
+    assert inside.sum() > 10
+    assert np.all(r.N[inside] == 0.0) and np.all(r.phase[inside] == 2)
+    assert r.peaks["uplift_s"] > t_flight
+    # the impact drives N far above the weight
+    assert r.peaks["N_max_over_W"] > 1.0
+
+
+@pytest.mark.parametrize("A,T", [(2.0, 1.0), (1.5, 0.5), (3.0, 0.3)])
+def test_drop_restitution_equals_e(A, T):
+    s = Structure(T0=0.0, e=0.9)  # rigid block: the effective mass of the impact is m_s + m_b
+    r = rs.simulate(s, gm.pulse("z", A, T, duration=T + 1.5), case="physical")
+    assert r.success, r.message
+    ev = [e for e in r.events if e["kind"] in ("impact", "liftoff")]
+    # the first impact after the launch, and the liftoff that ends that contact
+    k = next(i for i, e in enumerate(ev) if e["kind"] == "impact")
+    assert ev[k + 1]["kind"] == "liftoff"
+    e_meas = -ev[k + 1]["gap_rate"] / ev[k]["gap_rate"]
+    # issue 2: the measured restitution is within 0.01 of e
+    assert e_meas == pytest.approx(s.e, abs=0.01)
