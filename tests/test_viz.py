@@ -215,6 +215,16 @@ def test_force_arrows_and_bodies(tmp_path):
                      for s_ in cols["LineStrips3D:strips"].flatten()])
     idx = np.searchsorted(np.round(res.t * 1e9).astype(np.int64), t_upd)
     np.testing.assert_array_equal(last, res.ub[idx].astype(np.float32))
+    # ... and before it holds earlier samples of the path only, in time order, each row a
+    # prefix of the next (the trail grows).
+    rows = [np.asarray(s_.values.flatten()).reshape(-1, 3)
+            for s_ in cols["LineStrips3D:strips"].flatten()]
+    ub32 = res.ub.astype(np.float32)
+    for k, (row, i) in enumerate(zip(rows, idx)):
+        earlier = [int(np.flatnonzero((ub32 == v).all(axis=1))[0]) for v in row[:-1]]
+        assert earlier == sorted(earlier) and all(e < i for e in earlier)
+        if k:
+            np.testing.assert_array_equal(rows[k - 1][:-1], row[:len(rows[k - 1]) - 1])
 
 
 def test_flight_events_from_phase_and_from_located_events():
@@ -339,3 +349,52 @@ def test_simulate_rrd_logs_the_run_written_to_csv(tmp_path):
     for e in RUN_ENTITIES:
         assert (f"/reference/{e}", False) in data
     assert rc == 0, "the reference run of a 0.3 g pulse succeeds"
+
+
+def _demo_engines() -> list[str]:
+    engines = ["reference"] if _has("reference_solver") else []
+    if _has("fps_mj.mujoco_engine"):
+        engines.append("mujoco")
+    return engines
+
+
+@needs_reference
+@pytest.mark.parametrize("engine", _demo_engines())
+def test_demos_show_what_the_readme_says(tmp_path, engine):
+    """Each demo runs, and its recording shows the behaviour its explanation points at."""
+    from fps_mj.cli import main
+    from viz.demos import DEMOS
+
+    for name, demo in DEMOS.items():
+        path = tmp_path / f"{name}.rrd"
+        assert main(["demo", name, "--engines", engine, "--save", str(path)]) == 0, name
+        data = read_rrd(path)
+        for e in RUN_ENTITIES:
+            assert (f"/{engine}/{e}", False) in data, (name, e)
+        assert "Demo:" in data[("/about", True)]["TextDocument:text"].flatten()[0].as_py()
+        s = demo.make_structure()
+        _, ph = scalars(data, f"/{engine}/plots/phase")
+        _, ubx = scalars(data, f"/{engine}/plots/ub/x")
+        _, ubh_y = scalars(data, f"/{engine}/plots/ub/y")
+        _, n_over_w = scalars(data, f"/{engine}/plots/N_over_W")
+        if name == "free":
+            # Ends stuck (phase 0) within mu R of the centre (PHYSICS.md §7: stops once
+            # |x| <= mu R), after sliding.
+            assert ph[-1] == Phase.STICK and np.any(ph == Phase.SLIP)
+            assert abs(ubx[-1]) <= s.mu * s.R
+        elif name == "stick-slip":
+            # Sticks first, then breaks away, and sticks again at least once.
+            assert ph[0] == Phase.STICK
+            first_slip = np.flatnonzero(ph == Phase.SLIP)[0]
+            assert np.any(ph[first_slip:] == Phase.STICK)
+        elif name == "orbit":
+            # Two components: the orbit is two-dimensional; 1 cm is far above round-off and
+            # far below the Corralitos excursion (about 0.07-0.09 m in x and y).
+            assert np.abs(ubx).max() > 0.01 and np.abs(ubh_y).max() > 0.01
+        elif name == "uplift":
+            assert np.any(ph == Phase.FLIGHT)
+            assert (f"/{engine}/plots/events/liftoff", False) in data
+            assert (f"/{engine}/plots/events/impact", False) in data
+            assert n_over_w.min() == 0.0
+            # "many times W" at impact, as the explanation says: at least 3 W.
+            assert n_over_w.max() > 3.0

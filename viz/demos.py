@@ -70,12 +70,12 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
         name="free",
         title="free vibration of the pendulum",
         explanation=(
-            "The base is released from rest at ub_x = 0.2 m with no ground motion, and slides "
-            "back and forth in the dish like a pendulum of length R. Look at ub_x: every half "
-            "cycle lasts about pi sqrt(R/g) = 1.0 s whatever the amplitude, and friction takes "
-            "the same 2 mu R = 0.04 m off each swing (a straight-line decay, not the exponential "
-            "of viscous damping) until the slider sticks within mu R = 0.02 m of the centre, off "
-            "centre for good."
+            "The base is released from rest at ub_x = 0.2 m with no ground motion (mu = 0.02) "
+            "and swings in the dish like a pendulum of length R. Look at ub_x: each half cycle "
+            "lasts about pi sqrt(R/g) = 1.0 s whatever the amplitude, and friction takes about "
+            "2 mu R = 0.04 m off each swing (a straight-line decay, not the exponential of "
+            "viscous damping); the slider stops for an instant at each reversal (phase 0) and "
+            "sticks for good once it is back within mu R = 0.02 m of the centre."
         ),
         structure=dict(mu=0.02),
         record="free", record_options=dict(duration=8.0), ub0=0.2,
@@ -114,9 +114,10 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
         explanation=(
             "A full-sine vertical ground acceleration of 1.5 g over 0.6 s, with the gap model of "
             "the physical case (the reference solver's 'physical' case and MuJoCo's contact). "
-            "When the ground drops faster than g the bearing unloads: N/W goes to zero, the "
-            "phase becomes flight (2) and the slider leaves the dish; look for the liftoff and "
-            "impact markers on N/W, and for the spike of N at impact, several times W."
+            "When the ground drops faster than g the bearing unloads: N/W falls to zero, the "
+            "phase becomes flight (2) and the slider leaves the dish by a few centimetres. Look "
+            "for the liftoff and impact markers on N/W, the spike of N at each impact, many "
+            "times W, and the bounces that follow (restitution e = 0.9) before it settles."
         ),
         structure=dict(),
         record="pulse",

@@ -364,13 +364,26 @@ def _inward_normal(q: np.ndarray, R: float) -> np.ndarray:
         return np.where(norm > 0, d / norm, np.array([0.0, 0.0, 1.0]))
 
 
-def _growing_trail(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
-    """The path traced so far as a polyline, re-logged at up to TRAIL_MAX_UPDATES times."""
+def _growing_trail(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, object]:
+    """The path traced so far as a polyline, re-logged at up to TRAIL_MAX_UPDATES times.
+
+    Row k holds the samples ``vert[vert < upd[k]]`` of the path, then the current position
+    ``p[upd[k]]``. Built as one arrow array (vectorised), not one numpy array per row.
+    """
+    import pyarrow as pa
+
     n = len(t)
-    upd = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_UPDATES)).round().astype(int))
-    vert = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_VERTICES)).round().astype(int))
-    p32 = p.astype(np.float32)
-    strips = [np.vstack([p32[vert[vert < i]], p32[i:i + 1]]) for i in upd]
+    upd = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_UPDATES)).round().astype(np.int64))
+    vert = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_VERTICES)).round().astype(np.int64))
+    counts = np.searchsorted(vert, upd) + 1  # earlier vertices, plus the current position
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    j = np.arange(offsets[-1]) - np.repeat(offsets[:-1], counts)  # position within the row
+    last = j == np.repeat(counts - 1, counts)
+    idx = np.where(last, np.repeat(upd, counts), vert[np.minimum(j, len(vert) - 1)])
+    strip_type = rr.components.LineStrip3DBatch([np.zeros((2, 3))]).as_arrow_array().type
+    points = pa.FixedSizeListArray.from_arrays(
+        pa.array(p[idx].astype(np.float32).ravel()), type=strip_type.value_type)
+    strips = pa.ListArray.from_arrays(pa.array(offsets), points, type=strip_type)
     return t[upd], strips
 
 
