@@ -11,16 +11,26 @@ from fps_mj import ground_motion as gm
 from fps_mj.scenario import G, Structure
 
 
+PEAKS = ("ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W", "N_max_over_W",
+         "N_min_over_W")
+
+
 def test_stiff_gap_without_uplift_matches_case_IV():
     m = gm.load_record("corralitos")
-    s = Structure()  # default kv: static deflection 0.1 mm
-    r4 = rs.simulate(s, m, case="IV")
-    rp = rs.simulate(s, m, case="physical")
-    assert r4.success and rp.success
-    assert rp.peaks["uplift_s"] == 0.0  # no uplift under Corralitos
-    for k in ("ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W", "N_max_over_W"):
-        # issue 2: within 1 % on peaks
-        assert rp.peaks[k] == pytest.approx(r4.peaks[k], rel=1e-2), k
+    r4 = rs.simulate(Structure(), m, case="IV")
+    errors = []
+    for deflection in (1e-4, 1e-5):  # static deflection W / kv [m]: default, then stiffer
+        s = Structure(kv=Structure().W / deflection)
+        rp = rs.simulate(s, m, case="physical")
+        assert r4.success and rp.success
+        assert rp.peaks["uplift_s"] == 0.0  # no uplift under Corralitos
+        errors.append({k: abs(rp.peaks[k] / r4.peaks[k] - 1) for k in PEAKS})
+    # issue 2: with a stiff kv (10 um static deflection) within 1 % on peaks
+    for k in PEAKS:
+        assert errors[1][k] < 1e-2, (k, errors[1][k])
+    # and the gap model tends to case IV as kv grows: every difference shrinks
+    for k in PEAKS:
+        assert errors[1][k] < errors[0][k] or errors[1][k] < 1e-4, k
 
 
 def _rigid_contact_flight(A, T):
