@@ -1,0 +1,226 @@
+"""Geometry of the FPS dish and sliders, added to an :class:`mujoco.MjSpec`.
+
+MuJoCo collides a mesh as its convex hull, so the concave spherical dish is built from convex
+pieces. Two builds are offered:
+
+- ``"facets"`` (default): the spherical cap is tessellated into equilateral triangles (in plan)
+  whose vertices lie on the sphere; each triangle becomes one thin convex prism, extruded along
+  its own outward normal (away from the slider), as one mesh geom.
+- ``"hfield"``: the same cap sampled on a square grid as a MuJoCo height field (MuJoCo splits each
+  cell into two triangular prisms itself).
+
+Frame: z up, the dish's lowest surface point at ``(0, 0, -offset)`` and its centre of curvature at
+``C0 = (0, 0, R_pivot)``, so that a slider whose pivot sits ``offset`` above its face has its
+pivot on the sphere of radius ``R_pivot`` about C0 through the origin (PHYSICS.md §1, the paper's
+R0). The dish surface radius is ``R_pivot + offset``.
+
+Pure geometry and MjSpec edits; no simulation here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+__all__ = [
+    "cap_facets", "add_facet_dish", "add_hfield_dish", "lentil_vertices", "prism_vertices",
+]
+
+
+def _check_positive(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+def _default(spec: mujoco.MjSpec, name: str | None):
+    """The default class ``name`` (its values apply to elements created with it)."""
+    if name is None:
+        return spec.default
+    cls = spec.find_default(name)
+    if cls is None:
+        raise ValueError(f"default_class {name!r} is not in the spec")
+    return cls
+
+
+def _sphere_z(x: np.ndarray, y: np.ndarray, *, radius: float, zc: float) -> np.ndarray:
+    """Height of the lower half of the sphere of ``radius`` centred at (0, 0, zc) [m]."""
+    return zc - np.sqrt(radius**2 - x**2 - y**2)
+
+
+def cap_facets(*, radius: float, zc: float, plan_radius: float, facet_size: float) -> np.ndarray:
+    """Triangular facets of the lower spherical cap, vertices on the sphere.
+
+    The plan is covered by an equilateral triangle lattice of side ``facet_size`` placed so
+    that the centroid of one triangle sits at the origin (the dish's lowest point): a slider at
+    rest at the bottom then touches one facet only. Triangles whose three vertices lie within
+    ``plan_radius`` are kept.
+
+    Parameters
+    ----------
+    radius : float
+        Sphere radius of the dish surface [m].
+    zc : float
+        Height of the centre of curvature [m].
+    plan_radius : float
+        Plan radius of the cap [m]; must be < radius.
+    facet_size : float
+        Side of the triangles in plan [m].
+
+    Returns
+    -------
+    (nfacet x 3 x 3) array [m]
+        Vertices of each facet, counter-clockwise seen from above (normal pointing up, towards
+        the centre of curvature).
+    """
+    for name, v in (("radius", radius), ("plan_radius", plan_radius),
+                    ("facet_size", facet_size)):
+        _check_positive(name, v)
+    if plan_radius >= radius:
+        raise ValueError(f"plan_radius must be < radius ({radius!r}), got {plan_radius!r}")
+    h = facet_size
+    row = h * math.sqrt(3) / 2
+    # lattice: vertex (i, j) at x = (i + j/2) h, y = j row; shift so an up-triangle's centroid
+    # ((0,0), (h,0), (h/2,row)) -> centroid (h/2, row/3) lands at the origin.
+    n = int(math.ceil(plan_radius / row)) + 2
+    tris = []
+    for j in range(-n, n + 1):
+        for i in range(-2 * n, 2 * n + 1):
+            x0 = (i + j / 2) * h - h / 2
+            y0 = j * row - row / 3
+            up = ((x0, y0), (x0 + h, y0), (x0 + h / 2, y0 + row))
+            down = ((x0 + h, y0), (x0 + 1.5 * h, y0 + row), (x0 + h / 2, y0 + row))
+            for tri in (up, down):
+                p = np.array(tri)
+                if np.all(np.hypot(p[:, 0], p[:, 1]) <= plan_radius):
+                    tris.append(p)
+    tris = np.array(tris)
+    z = _sphere_z(tris[..., 0], tris[..., 1], radius=radius, zc=zc)
+    return np.concatenate([tris, z[..., None]], axis=-1)
+
+
+def prism_vertices(facet: np.ndarray, *, thickness: float) -> np.ndarray:
+    """The 6 vertices of the convex prism under one facet (3 x 3, CCW from above) [m].
+
+    The facet is extruded by ``thickness`` along its outward normal (away from the slider), so
+    the prism's top face is exactly the facet.
+    """
+    n = np.cross(facet[1] - facet[0], facet[2] - facet[0])
+    n /= np.linalg.norm(n)  # upward (towards C0) for a CCW facet
+    return np.vstack([facet, facet - thickness * n])
+
+
+def add_facet_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radius: float,
+                   facet_size: float, thickness: float = 0.01,
+                   default_class: str | None = None, name: str = "dish") -> int:
+    """Add the faceted dish to ``spec.worldbody`` as one mesh geom per facet prism.
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+    radius, zc, plan_radius, facet_size : float
+        See :func:`cap_facets` [m].
+    thickness : float
+        Prism thickness [m] (below the surface; only its convexity matters).
+    default_class : str or None
+        Default class given to the geoms (contact parameters live there).
+    name : str
+        Prefix of the mesh and geom names (``dish_0``, ``dish_1``, ...).
+
+    Returns
+    -------
+    int
+        Number of facets.
+    """
+    _check_positive("thickness", thickness)
+    facets = cap_facets(radius=radius, zc=zc, plan_radius=plan_radius, facet_size=facet_size)
+    body = spec.worldbody
+    for k, facet in enumerate(facets):
+        centre = facet.mean(axis=0)
+        mesh = spec.add_mesh()
+        mesh.name = f"{name}_{k}"
+        # vertices relative to the facet centre; the geom is placed at the centre
+        mesh.uservert = (prism_vertices(facet, thickness=thickness) - centre).ravel().tolist()
+        geom = body.add_geom(default=_default(spec, default_class))
+        geom.name = f"{name}_{k}"
+        geom.type = mujoco.mjtGeom.mjGEOM_MESH
+        geom.meshname = mesh.name
+        geom.pos = centre
+    return len(facets)
+
+
+def add_hfield_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radius: float,
+                    facet_size: float, thickness: float = 0.01,
+                    default_class: str | None = None, name: str = "dish") -> None:
+    """Add the dish as one height-field geom sampled every ``facet_size`` on a square grid.
+
+    The field covers the square of half-side ``plan_radius``; outside the circle of radius
+    ``plan_radius`` the height is held at the rim value (a flat shelf). The parameters are
+    those of :func:`add_facet_dish` [m].
+    """
+    for nm, v in (("radius", radius), ("plan_radius", plan_radius),
+                  ("facet_size", facet_size), ("thickness", thickness)):
+        _check_positive(nm, v)
+    if plan_radius >= radius:
+        raise ValueError(f"plan_radius must be < radius ({radius!r}), got {plan_radius!r}")
+    n = 2 * int(math.ceil(plan_radius / facet_size)) + 1  # odd: a sample at the origin
+    x = np.linspace(-plan_radius, plan_radius, n)
+    X, Y = np.meshgrid(x, x)  # row index = y
+    rho = np.minimum(np.hypot(X, Y), plan_radius)
+    z = _sphere_z(rho, 0.0 * rho, radius=radius, zc=zc)
+    z0 = float(z.min())
+    top = float(z.max()) - z0
+    hf = spec.add_hfield()
+    hf.name = name
+    hf.nrow = n
+    hf.ncol = n
+    # size = (x half-extent, y half-extent, elevation range, base depth)
+    hf.size = [plan_radius, plan_radius, top, thickness]
+    hf.userdata = ((z - z0) / top).ravel().tolist()
+    geom = spec.worldbody.add_geom(default=_default(spec, default_class))
+    geom.name = name
+    geom.type = mujoco.mjtGeom.mjGEOM_HFIELD
+    geom.hfieldname = name
+    geom.pos = [0.0, 0.0, z0]
+
+
+def lentil_vertices(*, face_radius: float, offset: float, plan_radius: float,
+                    nring: int = 6, nseg: int = 24) -> np.ndarray:
+    """Vertices of the articulated slider: a convex lens whose face matches the dish.
+
+    In the slider frame the pivot is at the origin and the face is the sphere of radius
+    ``face_radius`` centred at ``(0, 0, face_radius - offset)`` (the dish's centre of
+    curvature when the slider is seated), cut at plan radius ``plan_radius``; a flat top at the
+    pivot height closes it. The solid is convex.
+
+    Parameters
+    ----------
+    face_radius : float
+        Face radius = dish surface radius [m].
+    offset : float
+        Height of the pivot above the face's lowest point [m].
+    plan_radius : float
+        Plan radius of the lens [m].
+    nring, nseg : int
+        Rings and segments of the face tessellation.
+
+    Returns
+    -------
+    (nvert x 3) array [m]
+    """
+    for nm, v in (("face_radius", face_radius), ("offset", offset),
+                  ("plan_radius", plan_radius)):
+        _check_positive(nm, v)
+    zc = face_radius - offset
+    verts = [(0.0, 0.0, -offset)]
+    for i in range(1, nring + 1):
+        r = plan_radius * i / nring
+        z = zc - math.sqrt(face_radius**2 - r**2)
+        for k in range(nseg):
+            a = 2 * math.pi * k / nseg
+            verts.append((r * math.cos(a), r * math.sin(a), z))
+    for k in range(nseg):
+        a = 2 * math.pi * k / nseg
+        verts.append((plan_radius * math.cos(a), plan_radius * math.sin(a), 0.0))
+    return np.array(verts)

@@ -1,0 +1,736 @@
+"""The MuJoCo engine: a structure on an FPS bearing, simulated with MuJoCo's soft contact.
+
+MuJoCo has no force law specific to friction pendulum bearings. The bearing is geometry — a
+concave spherical dish built from convex prisms (:mod:`fps_mj.mujoco_dish`) and a slider — and
+MuJoCo's contact (elliptic friction cone, soft normal constraint) does the rest: sliding,
+sticking, normal-force variation, uplift and impact.
+
+Model (PHYSICS.md §1, the paper's Fig. 2a), z up, ground frame:
+
+- ``base`` body, mass ``m_b``: three slide joints ``base_x, base_y, base_z`` (translation only:
+  the base can lift off; it cannot rotate, as in the paper's model). Its origin is the slider's
+  pivot; the pivot moves on the sphere of radius ``R`` about ``C0 = (0, 0, R)``.
+- ``slider``: a sphere of radius ``r_s`` fixed to the base (the point-contact slider), or a
+  convex lens whose face matches the dish, on a ball joint at the pivot (the articulated slider).
+  The dish surface radius is ``R + r_s`` (``R + offset`` for the lens), so that the pivot path
+  has radius ``R`` exactly.
+- ``superstructure`` body, mass ``m_s``, child of the base: slide joints ``column_x, column_y,
+  column_z`` with stiffness ``k, k, k_z`` and damping ``c, c, c_z`` (the columns, eq. 13). The
+  z spring's reference is shifted so that ``qpos = 0`` is the gravity-loaded static position.
+  ``T0 = 0`` (rigid): no superstructure body; the base carries ``m_s + m_b``.
+- Ground motion: a uniform inertial field, every body receiving ``-m a_g(t)`` at its centre of
+  mass (``xfrc_applied`` fed per step through :func:`mujoco.rollout.rollout`). The dish does
+  not move, so the slip velocity is the slider's velocity relative to the ground.
+
+Contact mapping (derived here, measured in ``tests/test_mujoco_contact.py``). For one active
+constraint row MuJoCo solves ``a1 = (1 - d) a0 + d a_ref`` with impedance ``d`` and
+``a_ref = -B v - K d r`` (r: signed distance, v: its rate). Given ``solref = (-k_s, -b_s)`` and
+a constant impedance ``solimp = (d, d, ...)``, MuJoCo uses ``K = k_s / d^2`` and ``B = b_s / d``.
+The contact force on a body of effective mass ``m`` (the inverse of the row's diagonal
+``J M^-1 J^T``) is then
+
+    f = m (a1 - a0) = -m k_s r - m b_s v - d m a0.
+
+Choosing ``k_s = (1 - d) k_v / m`` and ``b_s = (1 - d) c_v / m`` gives the exact physical gap
+element of PHYSICS.md §3 with its mass multiplied by ``1 / (1 - d)``:
+
+    (m / (1 - d)) r'' = m a0 / (1 - d) ... i.e.  m r'' = (1 - d) (m a0 - k_v r - c_v v),
+
+so the static deflection under ``W`` is exactly ``W / k_v`` and the contact frequency and damping
+ratio are those of the physical element to ``O(d)`` (``d = 0.01``: 0.5 %). A small ``d`` also
+makes simultaneous contacts (facet edges) act as independent springs, and keeps the solve well
+conditioned. The friction rows share the regularisation, scaled by ``1 / impratio``; a stuck
+slider creeps at about ``F_t / (impratio c_v)`` unless noslip iterations remove it.
+
+Outputs follow :class:`fps_mj.results.SimulationResult`; peaks are taken at every step.
+A run with any MuJoCo warning, a NaN in the state, or a slider that leaves the dish is FAILED.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from . import mujoco_dish
+from .results import Phase, SimulationResult, Status, compute_peaks
+from .scenario import G, Structure
+
+__all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "compile_model"]
+
+_DISHES = ("facets", "hfield")
+_SLIDERS = ("sphere", "lentil")
+#: Contact slots reported per step by the contact sensor (more contacts fail the run).
+_CONTACT_SLOTS = 10
+#: Distance kept between the contact point and the dish rim [m].
+_RIM_MARGIN = 0.02
+#: Values per contact slot of the sensor: found, force (3, contact frame), dist, normal, tangent.
+_SLOT = 11
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoSettings:
+    """Numerical and geometric settings of the MuJoCo model. The defaults are the accurate ones.
+
+    Parameters
+    ----------
+    timestep : float
+        Integration step [s].
+    dish : {"facets", "hfield"}
+        Dish build: one convex prism per triangular facet, or a height field.
+    slider : {"sphere", "lentil"}
+        Point-contact sphere, or articulated lens on a ball joint.
+    facet_size : float or None
+        Side of the dish facets (grid spacing for the height field) [m]. None: 0.04 R.
+    plan_radius : float or None
+        Plan radius of the dish [m] (its displacement capacity). None: 0.5 R.
+    slider_radius : float
+        Radius of the sphere slider, or pivot-to-face offset of the lens [m].
+    impedance : float
+        Constant solimp impedance d [-], 0 < d < 1 (see the module docstring).
+    impratio : float
+        Ratio of friction to normal constraint impedance [-].
+    noslip_iterations : int
+        Noslip solver iterations (removes creep of stuck contacts) [-].
+    iterations : int
+        Main constraint-solver iterations [-].
+    tolerance : float
+        Main constraint-solver tolerance [-].
+    stick_speed : float
+        Slip-speed threshold below which the phase is ``stick`` [m/s].
+    chunk_steps : int
+        Steps per rollout call (bounds memory; results do not depend on it) [-].
+    """
+
+    timestep: float = 5.0e-4
+    dish: str = "facets"
+    slider: str = "sphere"
+    facet_size: float | None = None
+    plan_radius: float | None = None
+    slider_radius: float = 0.2
+    impedance: float = 0.01
+    impratio: float = 1.0
+    noslip_iterations: int = 20
+    iterations: int = 50
+    tolerance: float = 1e-10
+    stick_speed: float = 1.0e-3
+    chunk_steps: int = 20000
+
+    def __post_init__(self) -> None:
+        _check_positive_setting("timestep", self.timestep)
+        if self.dish not in _DISHES:
+            raise ValueError(f"dish must be one of {_DISHES}, got {self.dish!r}")
+        if self.slider not in _SLIDERS:
+            raise ValueError(f"slider must be one of {_SLIDERS}, got {self.slider!r}")
+        for name in ("facet_size", "plan_radius"):
+            if getattr(self, name) is not None:
+                _check_positive_setting(name, getattr(self, name))
+        _check_positive_setting("slider_radius", self.slider_radius)
+        if not 0 < self.impedance < 1:
+            raise ValueError(f"impedance must be in (0, 1), got {self.impedance!r}")
+        _check_positive_setting("impratio", self.impratio)
+        _check_positive_setting("stick_speed", self.stick_speed)
+        for name in ("noslip_iterations", "iterations", "chunk_steps"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < (0 if name == "noslip_iterations" else 1):
+                raise ValueError(f"{name} must be a non-negative int, got {v!r}")
+        _check_positive_setting("tolerance", self.tolerance)
+
+    def resolved(self, structure: Structure) -> dict:
+        """The settings with the R-dependent defaults filled in, for ``params``."""
+        d = dataclasses.asdict(self)
+        d["facet_size"] = self.facet_size_for(structure)
+        d["plan_radius"] = self.plan_radius_for(structure)
+        return d
+
+    def facet_size_for(self, structure: Structure) -> float:
+        """Facet side [m]."""
+        return self.facet_size if self.facet_size is not None else 0.04 * structure.R
+
+    def plan_radius_for(self, structure: Structure) -> float:
+        """Dish plan radius [m]."""
+        return self.plan_radius if self.plan_radius is not None else 0.5 * structure.R
+
+
+def _check_positive_setting(name: str, value) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+# ------------------------------------------------------------------------------------------
+# Model
+# ------------------------------------------------------------------------------------------
+
+def contact_mass(structure: Structure) -> float:
+    """Effective mass of the slider's normal contact row [kg].
+
+    With translation-only base joints and the superstructure on relative slide joints, the
+    base row of the inverse mass matrix is ``1 / m_b`` (the column springs are not inertia);
+    for the rigid structure it is ``1 / (m_s + m_b)``.
+    """
+    return structure.m_total if structure.rigid else structure.m_b
+
+
+def contact_parameters(structure: Structure, settings: MujocoSettings) -> dict:
+    """MuJoCo ``solref``/``solimp`` of the slider-dish contact from ``k_v`` and ``e``.
+
+    Returns
+    -------
+    dict
+        ``solref`` (2,), ``solimp`` (5,), and the physical ``kv`` [N/m], ``cv`` [N s/m],
+        ``m_eff`` [kg], ``k_s`` [1/s^2], ``b_s`` [1/s] used (module docstring derivation).
+    """
+    m = contact_mass(structure)
+    d = settings.impedance
+    kv, cv = structure.kv_eff, structure.cv
+    k_s = (1 - d) * kv / m
+    b_s = (1 - d) * cv / m
+    # constant impedance: dmin = dmax = d, so width, midpoint and power do not matter
+    return {"solref": (-k_s, -b_s), "solimp": (d, d, 1.0e-3, 0.5, 2.0), "kv": kv, "cv": cv,
+            "m_eff": m, "k_s": k_s, "b_s": b_s}
+
+
+def _add_joint(body, name: str, axis, *, stiffness=0.0, damping=0.0, springref=0.0):
+    j = body.add_joint()
+    j.name = name
+    j.type = mujoco.mjtJoint.mjJNT_SLIDE
+    j.axis = axis
+    j.stiffness = [stiffness, 0.0, 0.0] if hasattr(j.stiffness, "__len__") else stiffness
+    j.damping = [damping, 0.0, 0.0] if hasattr(j.damping, "__len__") else damping
+    j.springref = springref
+    return j
+
+
+def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> mujoco.MjSpec:
+    """The MJCF model of the structure on its bearing, as an editable :class:`mujoco.MjSpec`.
+
+    Names code reads: bodies ``base``, ``superstructure`` (absent when rigid), ``slider``
+    (lens only); joints ``base_x/y/z``, ``column_x/y/z``, ``slider_ball``; geom ``slider``;
+    dish geoms ``dish_*`` (class ``dish``); sensor ``slider_contact``.
+    """
+    settings = settings or MujocoSettings()
+    R = structure.R
+    rs = settings.slider_radius
+    Rd = R + rs  # dish surface radius: the pivot path has radius R (paper's R0)
+    cp = contact_parameters(structure, settings)
+
+    spec = mujoco.MjSpec()
+    spec.modelname = "fps_single_storey"
+    opt = spec.option
+    opt.timestep = settings.timestep
+    opt.gravity = [0.0, 0.0, -G]
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.impratio = settings.impratio
+    opt.noslip_iterations = settings.noslip_iterations
+    opt.iterations = settings.iterations
+    opt.tolerance = settings.tolerance
+    # a diverging run must show up as NaN / warnings, never be reset silently
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    spec.stat.extent = 2.0 * R
+    spec.stat.center = [0.0, 0.0, 0.5 * R]
+
+    # contact softness and friction live in default classes (Menagerie style)
+    dish_cls = spec.add_default("dish", spec.default)
+    dish_cls.geom.condim = 3
+    dish_cls.geom.friction = [structure.mu, 0.0, 0.0]
+    dish_cls.geom.solref = list(cp["solref"])
+    dish_cls.geom.solimp = list(cp["solimp"])
+    dish_cls.geom.contype = 1
+    dish_cls.geom.conaffinity = 0
+    dish_cls.geom.rgba = [0.62, 0.64, 0.68, 1.0]
+    slider_cls = spec.add_default("slider", spec.default)
+    slider_cls.geom.condim = 3
+    slider_cls.geom.friction = [structure.mu, 0.0, 0.0]
+    slider_cls.geom.solref = list(cp["solref"])
+    slider_cls.geom.solimp = list(cp["solimp"])
+    slider_cls.geom.contype = 0
+    slider_cls.geom.conaffinity = 1
+    slider_cls.geom.rgba = [0.80, 0.45, 0.20, 1.0]
+    visual_cls = spec.add_default("visual", spec.default)
+    visual_cls.geom.contype = 0
+    visual_cls.geom.conaffinity = 0
+    visual_cls.geom.group = 1
+
+    facet = settings.facet_size_for(structure)
+    plan = settings.plan_radius_for(structure)
+    if settings.dish == "facets":
+        mujoco_dish.add_facet_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
+                                   default_class="dish")
+    else:
+        mujoco_dish.add_hfield_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
+                                    default_class="dish")
+
+    m_slider = 0.0
+    base = spec.worldbody.add_body()
+    base.name = "base"
+    for ax, name in (((1, 0, 0), "base_x"), ((0, 1, 0), "base_y"), ((0, 0, 1), "base_z")):
+        _add_joint(base, name, ax)
+    m_base = structure.m_total if structure.rigid else structure.m_b
+    if settings.slider == "sphere":
+        g = base.add_geom(default=slider_cls)
+        g.name = "slider"
+        g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        g.size = [rs, 0.0, 0.0]
+        g.mass = m_base
+    else:
+        # articulated slider: 10 % of the base mass in the lens, the rest in the base plate
+        m_slider = 0.1 * m_base
+        plate = base.add_geom(default=visual_cls)
+        plate.name = "base_plate"
+        plate.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        plate.size = [2.5 * rs, 0.2 * rs, 0.0]
+        plate.pos = [0.0, 0.0, 0.2 * rs]
+        plate.mass = m_base - m_slider
+        mesh = spec.add_mesh()
+        mesh.name = "lentil"
+        mesh.uservert = mujoco_dish.lentil_vertices(
+            face_radius=Rd, offset=rs, plan_radius=1.5 * rs).ravel().tolist()
+        sl = base.add_body()
+        sl.name = "slider"
+        j = sl.add_joint()
+        j.name = "slider_ball"
+        j.type = mujoco.mjtJoint.mjJNT_BALL
+        j.damping = [0.0, 0.0, 0.0] if hasattr(j.damping, "__len__") else 0.0
+        g = sl.add_geom(default=slider_cls)
+        g.name = "slider"
+        g.type = mujoco.mjtGeom.mjGEOM_MESH
+        g.meshname = "lentil"
+        g.mass = m_slider
+
+    if not structure.rigid:
+        sup = base.add_body()
+        sup.name = "superstructure"
+        sup.pos = [0.0, 0.0, 0.6 * R]
+        # z spring reference: qpos = 0 is the static position, the spring carrying m_s g
+        for ax, name, k, c, ref in (
+            ((1, 0, 0), "column_x", structure.k, structure.c, 0.0),
+            ((0, 1, 0), "column_y", structure.k, structure.c, 0.0),
+            ((0, 0, 1), "column_z", structure.kz, structure.cz,
+             structure.m_s * G / structure.kz),
+        ):
+            _add_joint(sup, name, ax, stiffness=k, damping=c, springref=ref)
+        box = sup.add_geom(default=visual_cls)
+        box.name = "superstructure"
+        box.type = mujoco.mjtGeom.mjGEOM_BOX
+        box.size = [0.3 * R, 0.3 * R, 0.05 * R]
+        box.mass = structure.m_s
+        box.rgba = [0.3, 0.5, 0.8, 1.0]
+        col = base.add_geom(default=visual_cls)
+        col.name = "column"
+        col.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+        col.fromto = [0.0, 0.0, rs, 0.0, 0.0, 0.6 * R]
+        col.size = [0.02 * R, 0.0, 0.0]
+        col.mass = 0.0
+        col.rgba = [0.5, 0.5, 0.5, 0.5]
+
+    s = spec.add_sensor()
+    s.name = "slider_contact"
+    s.type = mujoco.mjtSensor.mjSENS_CONTACT
+    s.objtype = mujoco.mjtObj.mjOBJ_GEOM
+    s.objname = "slider"
+    # intprm = (data fields, reduction, slots): fields found(1) force(2) dist(8) normal(32)
+    # tangent(64); reduction 1 = the slots hold the contacts of smallest distance
+    s.intprm = [1 | 2 | 8 | 32 | 64, 1, _CONTACT_SLOTS]
+    return spec
+
+
+@functools.lru_cache(maxsize=8)
+def compile_model(structure: Structure, settings: MujocoSettings) -> mujoco.MjModel:
+    """Compiled model for ``structure`` and ``settings`` (cached; treat as read-only)."""
+    return build_spec(structure, settings).compile()
+
+
+# ------------------------------------------------------------------------------------------
+# Simulation
+# ------------------------------------------------------------------------------------------
+
+class _Indices:
+    """Addresses in qpos/qvel/sensordata, looked up by name."""
+
+    def __init__(self, m: mujoco.MjModel, rigid: bool):
+        self.base_q = np.array([m.joint(f"base_{a}").qposadr[0] for a in "xyz"])
+        self.base_v = np.array([m.joint(f"base_{a}").dofadr[0] for a in "xyz"])
+        if rigid:
+            self.col_q = self.col_v = None
+        else:
+            self.col_q = np.array([m.joint(f"column_{a}").qposadr[0] for a in "xyz"])
+            self.col_v = np.array([m.joint(f"column_{a}").dofadr[0] for a in "xyz"])
+        sens = m.sensor("slider_contact")
+        self.sens = slice(int(sens.adr[0]), int(sens.adr[0] + sens.dim[0]))
+        self.slider_geom = m.geom("slider").id
+        self.dish_geoms = np.array([i for i in range(m.ngeom)
+                                    if m.geom(i).name.startswith("dish")])
+
+
+def _warning_message(d: mujoco.MjData) -> str | None:
+    bad = [(mujoco.mjtWarning(i).name, int(d.warning[i].number), int(d.warning[i].lastinfo))
+           for i in range(int(mujoco.mjtWarning.mjNWARNING)) if d.warning[i].number > 0]
+    if not bad:
+        return None
+    return "; ".join(f"MuJoCo warning {n} x{c} (info {info})" for n, c, info in bad)
+
+
+def _initial_state(m: mujoco.MjModel, d: mujoco.MjData, structure: Structure,
+                   idx: _Indices, ub0: float) -> None:
+    """Place the base at ``ub_x = ub0`` on the pivot sphere, pressed in by the static deflection.
+
+    The geometric gap to the dish (facets deviate from the sphere by up to h^2/(8R)) is
+    measured with :func:`mujoco.mj_geomDistance` and closed along the radius, then the static
+    penetration ``W n_z / k_v`` is added, so the run starts in vertical static equilibrium.
+    """
+    R = structure.R
+    s = ub0 / R
+    if abs(s) >= 1:
+        raise ValueError(f"ub0 must be smaller than R = {R!r}, got {ub0!r}")
+    c0 = np.array([0.0, 0.0, R])
+    u = np.array([s, 0.0, -math.sqrt(1 - s * s)])  # unit vector C0 -> pivot
+    delta = structure.W * math.sqrt(1 - s * s) / structure.kv_eff
+    rho = R
+    for _ in range(3):
+        q = c0 + rho * u
+        d.qpos[:] = m.qpos0
+        d.qpos[idx.base_q] = q
+        mujoco.mj_forward(m, d)
+        gap = _slider_gap(m, d, idx)
+        rho += gap
+    rho += delta
+    d.qpos[idx.base_q] = c0 + rho * u
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+
+
+def _slider_gap(m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices) -> float:
+    """Smallest signed distance between the slider and the dish geoms near it [m]."""
+    fromto = np.zeros(6)
+    best = math.inf
+    p = d.geom_xpos[idx.slider_geom]
+    near = idx.dish_geoms[np.linalg.norm(d.geom_xpos[idx.dish_geoms, :2] - p[:2], axis=1)
+                          < 0.2 + 2 * m.geom_rbound[idx.slider_geom]]
+    for g in near:
+        dist = mujoco.mj_geomDistance(m, d, idx.slider_geom, int(g), 0.05, fromto)
+        best = min(best, dist)
+    if not math.isfinite(best):
+        raise RuntimeError("no dish geometry within 5 cm of the slider")
+    return best
+
+
+def _contact_arrays(sd: np.ndarray):
+    """Split (n x slots*11) contact-sensor rows into per-slot force, dist, frame vectors."""
+    n = sd.shape[0]
+    s = sd.reshape(n, _CONTACT_SLOTS, _SLOT)
+    fc = s[:, :, 1:4]          # force in contact frame: normal, t1, t2 (geom1 on geom2)
+    dist = s[:, :, 4]
+    nrm = s[:, :, 5:8]
+    t1 = s[:, :, 8:11]
+    return fc, dist, nrm, t1
+
+
+def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float = 0.005,
+             settings: MujocoSettings | None = None) -> SimulationResult:
+    """Simulate ``structure`` on its FPS bearing under ``motion`` with MuJoCo.
+
+    Parameters
+    ----------
+    structure : Structure
+    motion : fps_mj.ground_motion.GroundMotion
+        Ground acceleration [m/s^2], x, y, z; the run lasts ``motion.duration``.
+    ub0 : float
+        Initial isolator displacement along x [m]; the system starts at rest, in vertical
+        static equilibrium.
+    output_dt : float
+        Output sample interval [s]; a whole multiple of ``settings.timestep``.
+    settings : MujocoSettings, optional
+
+    Returns
+    -------
+    SimulationResult
+        ``status`` FAILED (with the cause in ``message``) on MuJoCo warnings, NaN, a slider
+        leaving the dish or more contacts than the sensor reports; the time histories then stop
+        at the last good sample.
+    """
+    settings = settings or MujocoSettings()
+    wall0 = time.perf_counter()
+    if not (isinstance(output_dt, (int, float)) and math.isfinite(output_dt) and output_dt > 0):
+        raise ValueError(f"output_dt must be > 0, got {output_dt!r}")
+    dt = settings.timestep
+    every = int(round(output_dt / dt))
+    if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
+        raise ValueError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
+                         f"timestep ({dt!r} s)")
+    if not (isinstance(ub0, (int, float)) and math.isfinite(ub0)):
+        raise ValueError(f"ub0 must be a finite number [m], got {ub0!r}")
+    plan = settings.plan_radius_for(structure)
+    # the contact point lies (R + r_s)/R farther out than the pivot; keep the slider's
+    # footprint on the dish
+    capacity = (plan - _RIM_MARGIN) * structure.R / (structure.R + settings.slider_radius)
+    if abs(ub0) >= capacity:
+        raise ValueError(f"ub0 ({ub0!r} m) is beyond the dish capacity {capacity:.3f} m "
+                         f"(plan radius {plan!r} m)")
+
+    m = compile_model(structure, settings)
+    d = mujoco.MjData(m)
+    idx = _Indices(m, structure.rigid)
+    _initial_state(m, d, structure, idx, ub0)
+
+    nstep = int(math.floor(motion.duration / dt + 1e-9))
+    nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    spec_ctrl = int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+    body_mass = m.body_mass.copy()
+    acc = _Accumulator(structure, settings, idx, m)
+    state0 = np.empty(nstate)
+    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    acc.set_initial(state0, d.sensordata.copy())
+
+    status, message = Status.SUCCESS, "ok"
+    warmstart = d.qacc_warmstart.copy()
+    k0 = 0
+    last = None
+    with mujoco.rollout.Rollout(nthread=0) as ro:
+        while k0 < nstep:
+            n = min(settings.chunk_steps, nstep - k0)
+            ag = motion.accel_at((k0 + np.arange(n)) * dt)  # acts over step j
+            ctrl = np.zeros((n, m.nbody, 6))
+            ctrl[:, :, :3] = -body_mass[None, :, None] * ag[:, None, :]  # -m a_g, every body
+            st, sd = ro.rollout(m, d, state0, ctrl.reshape(1, n, -1), control_spec=spec_ctrl,
+                                initial_warmstart=warmstart[None, :])
+            st, sd = st[0], sd[0]
+            # the sensors of step j are computed at the state before it
+            pre = np.vstack([state0[None, :], st[:-1]])
+            bad_msg = _warning_message(d)
+            finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
+            n_ok = n if finite.all() else int(np.argmin(finite))
+            acc.add_chunk(pre[:n_ok], sd[:n_ok], ag[:n_ok], st[:n_ok], first_index=k0,
+                          every=every)
+            if bad_msg or n_ok < n:
+                status = Status.FAILED
+                parts = [bad_msg] if bad_msg else []
+                if n_ok < n:
+                    parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * dt:.6g} s")
+                message = ("diverged: " + "; ".join(parts)
+                           + f" (timestep {dt!r} s; MuJoCo would have reset the state)")
+                break
+            if acc.ub_h_max > capacity:
+                status = Status.FAILED
+                message = (f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
+                           f"capacity {capacity:.3f} m (plan radius {plan!r} m)")
+                break
+            if acc.max_found >= _CONTACT_SLOTS:
+                status = Status.FAILED
+                message = (f"{acc.max_found} simultaneous slider contacts: the contact sensor "
+                           f"reports at most {_CONTACT_SLOTS - 1} reliably")
+                break
+            state0 = st[-1].copy()
+            warmstart = d.qacc_warmstart.copy()
+            k0 += n
+            last = state0
+    if status is Status.SUCCESS and last is not None:
+        # the final state, with its contact forces, closes the series
+        mujoco.mj_setState(m, d, last, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(m, d)
+        acc.add_final(last, d.sensordata.copy(), nstep, every)
+    wall = time.perf_counter() - wall0
+    params = dict(structure.as_dict())
+    params.update({"mujoco_" + k: v for k, v in settings.resolved(structure).items()})
+    cp = contact_parameters(structure, settings)
+    params.update(
+        ub0=ub0, output_dt=output_dt, mujoco_version=mujoco.__version__,
+        mujoco_solref=list(cp["solref"]), mujoco_solimp=list(cp["solimp"]),
+        mujoco_m_eff=cp["m_eff"], mujoco_nfacet=len(idx.dish_geoms), mujoco_nstep=acc.nsteps,
+        mujoco_contacts_per_step_mean=acc.contacts_sum / max(acc.nsteps, 1),
+        mujoco_contacts_per_step_max=acc.max_found,
+        mujoco_stick_speed=settings.stick_speed,
+    )
+    return acc.result(status=status, message=message, params=params, wall_s=wall)
+
+
+class _Accumulator:
+    """Output samples, per-step peaks and energy terms."""
+
+    def __init__(self, structure: Structure, settings: MujocoSettings, idx: _Indices,
+                 m: mujoco.MjModel):
+        self.s = structure
+        self.settings = settings
+        self.idx = idx
+        self.dt = settings.timestep
+        self.nq = m.nq
+        self.c0 = np.array([0.0, 0.0, structure.R])
+        self.samples: list[dict] = []
+        self.p = dict(ub=0.0, ubx=0.0, V=0.0, f=0.0, Nmax=-math.inf, Nmin=math.inf,
+                      uplift=0.0)
+        self.work = dict(input=0.0, friction=0.0, viscous=0.0, normal=0.0)
+        self.nsteps = 0
+        self.contacts_sum = 0
+        self.max_found = 0
+        self.ub_h_max = 0.0
+        self.e0 = None
+        self.e_end = None
+
+    # -- per-step quantities (vectorised over rows of states) ------------------------------
+    def quantities(self, st: np.ndarray, sd: np.ndarray) -> dict:
+        idx, s = self.idx, self.s
+        qpos = st[:, 1:1 + self.nq]
+        qvel = st[:, 1 + self.nq:]
+        ub = qpos[:, idx.base_q]
+        vb = qvel[:, idx.base_v]
+        if idx.col_q is None:
+            u = np.zeros_like(ub)
+            ud = np.zeros_like(ub)
+        else:
+            u = qpos[:, idx.col_q]
+            ud = qvel[:, idx.col_v]
+        fc, dist, nrm, t1 = _contact_arrays(sd[:, idx.sens])
+        t2 = np.cross(nrm, t1)
+        # the sensor's contact-frame force is that of the slider (its geom1) on the dish, the
+        # normal pointing from the slider into the dish: the force on the slider is minus it
+        N_i = fc[:, :, 0]
+        active = N_i != 0
+        F_n = -(N_i[..., None] * nrm).sum(axis=1)
+        F_t = -(fc[:, :, 1:2] * t1 + fc[:, :, 2:3] * t2).sum(axis=1)
+        N = N_i.sum(axis=1)
+        F = F_n + F_t
+        f = -F[:, :2]  # eq. 3: the force the bearing resists with (on the base: -f)
+        if idx.col_q is None:
+            # rigid: the superstructure rides on the base; the force it needs is m_s/m of
+            # the bearing's net horizontal force (the T0 -> 0 limit of K u + C u_dot)
+            V = (s.m_s / s.m_total) * f
+        else:
+            V = s.k * u[:, :2] + s.c * ud[:, :2]
+        # slip speed: the slider's velocity in the tangent plane of the pivot sphere
+        n_hat = self.c0 - ub
+        n_hat /= np.linalg.norm(n_hat, axis=1, keepdims=True)
+        v_t = vb - (vb * n_hat).sum(axis=1, keepdims=True) * n_hat
+        speed = np.linalg.norm(v_t, axis=1)
+        phase = np.where(N <= 0, int(Phase.FLIGHT),
+                         np.where(speed < self.settings.stick_speed, int(Phase.STICK),
+                                  int(Phase.SLIP)))
+        return dict(t=st[:, 0], ub=ub, vb=vb, u=u, N=N, f=f, F_t=F_t, F_n=F_n, V=V,
+                    phase=phase, nfound=active.sum(axis=1), dist=dist, active=active,
+                    qvel=qvel, qpos=qpos, speed=speed)
+
+    def mechanical_energy(self, st: np.ndarray, sd: np.ndarray) -> tuple[float, float, float]:
+        """Kinetic and potential energy of one state (relative motion) [J].
+
+        Potential: gravity, column strain about the unstretched springs, and the contact
+        springs ``k_v delta^2 / 2`` of the active contacts.
+        """
+        s, idx = self.s, self.idx
+        q = self.quantities(st[None, :], sd[None, :])
+        qpos, qvel = q["qpos"][0], q["qvel"][0]
+        vb = qvel[idx.base_v]
+        zb = qpos[idx.base_q[2]]
+        if idx.col_q is None:
+            ke = 0.5 * s.m_total * vb @ vb
+            pe = s.m_total * G * zb
+        else:
+            u = qpos[idx.col_q]
+            vs = vb + qvel[idx.col_v]
+            ke = 0.5 * s.m_b * vb @ vb + 0.5 * s.m_s * vs @ vs
+            uz0 = s.m_s * G / s.kz  # static compression
+            pe = (s.m_b * G * zb + s.m_s * G * (zb + u[2])
+                  + 0.5 * s.k * (u[0] ** 2 + u[1] ** 2) + 0.5 * s.kz * (u[2] - uz0) ** 2)
+        pen = np.where(q["active"][0], np.maximum(-q["dist"][0], 0.0), 0.0)
+        pe_contact = 0.5 * s.kv_eff * float((pen ** 2).sum())
+        return float(ke), float(pe), pe_contact
+
+    def set_initial(self, state: np.ndarray, sensordata: np.ndarray) -> None:
+        self.e0 = self.mechanical_energy(state, sensordata)
+
+    def add_chunk(self, pre, sd, ag, post, *, first_index: int, every: int) -> None:
+        """Steps ``first_index ..``: states before each step, their sensors, the states after."""
+        if pre.shape[0] == 0:
+            return
+        q = self.quantities(pre, sd)
+        k = np.arange(pre.shape[0]) + first_index
+        self._append(q, np.nonzero(k % every == 0)[0])
+        self._peaks(q)
+        self._work(q, ag, post)
+        self.nsteps += pre.shape[0]
+        self.contacts_sum += int(q["nfound"].sum())
+        self.max_found = max(self.max_found, int(q["nfound"].max()))
+        self.ub_h_max = self.p["ub"]
+
+    def add_final(self, state, sensordata, nstep: int, every: int) -> None:
+        q = self.quantities(state[None, :], sensordata[None, :])
+        if nstep % every == 0:
+            self._append(q, np.array([0]))
+        self._peaks(q)
+        self.e_end = self.mechanical_energy(state, sensordata)
+
+    def _append(self, q, sel):
+        if sel.size:
+            self.samples.append({k: q[k][sel] for k in
+                                 ("t", "ub", "vb", "u", "N", "f", "F_t", "F_n", "V", "phase")})
+
+    def _peaks(self, q):
+        p = self.p
+        p["ub"] = max(p["ub"], float(np.linalg.norm(q["ub"][:, :2], axis=1).max()))
+        p["ubx"] = max(p["ubx"], float(np.abs(q["ub"][:, 0]).max()))
+        p["V"] = max(p["V"], float(np.linalg.norm(q["V"], axis=1).max()))
+        p["f"] = max(p["f"], float(np.linalg.norm(q["f"], axis=1).max()))
+        p["Nmax"] = max(p["Nmax"], float(q["N"].max()))
+        p["Nmin"] = min(p["Nmin"], float(q["N"].min()))
+        p["uplift"] += float((q["N"] <= 0).sum()) * self.dt
+
+    def _work(self, q, ag, post):
+        """Work of the inertial field, friction, dashpots and normal forces over the steps [J].
+
+        Forces act over each step; the displacement of a step is ``dt`` times the velocity
+        after it (semi-implicit Euler, MuJoCo's ``Euler`` integrator).
+        """
+        dt, idx, s = self.dt, self.idx, self.s
+        v = post[:, 1 + self.nq:]
+        vb = v[:, idx.base_v]
+        if idx.col_q is None:
+            self.work["input"] += float(-(s.m_total * (ag * vb).sum(axis=1)).sum() * dt)
+        else:
+            ud = v[:, idx.col_v]
+            vs = vb + ud
+            self.work["input"] += float(-(s.m_b * (ag * vb).sum(axis=1)
+                                          + s.m_s * (ag * vs).sum(axis=1)).sum() * dt)
+            self.work["viscous"] += float((s.c * (ud[:, :2] ** 2).sum(axis=1)
+                                           + s.cz * ud[:, 2] ** 2).sum() * dt)
+        self.work["friction"] += float(-(q["F_t"] * vb).sum() * dt)
+        self.work["normal"] += float((q["F_n"] * vb).sum() * dt)
+
+    def result(self, *, status, message, params, wall_s) -> SimulationResult:
+        cat = {k: np.concatenate([smp[k] for smp in self.samples]) for k in self.samples[0]}
+        p = self.p
+        peaks = compute_peaks(ub_h_norm_max=p["ub"], ubx_max=p["ubx"], V_max=p["V"],
+                              f_max=p["f"], N_max=p["Nmax"], N_min=p["Nmin"],
+                              uplift_s=p["uplift"], structure=self.s)
+        return SimulationResult(
+            t=cat["t"], ub=cat["ub"], vb=cat["vb"], u=cat["u"], N=cat["N"], f=cat["f"],
+            f_mu=cat["F_t"], f_pend=-cat["F_n"][:, :2], V=cat["V"], phase=cat["phase"],
+            peaks=peaks, energy=self._energy(), status=status, message=message,
+            engine="mujoco", case="mujoco", params=params,
+            warnings=[] if status is Status.SUCCESS else [message], wall_s=wall_s, events=[])
+
+    def _energy(self) -> dict:
+        """Energy balance [J] (PHYSICS.md §7): input = kinetic + potential + friction + viscous
+        + impact + residual. ``impact`` is the energy the contact's normal damping took: the
+        work of the normal forces not stored in the contact spring. The potential is taken
+        relative to the initial state."""
+        keys = ("input", "kinetic", "potential", "friction", "viscous", "impact", "residual",
+                "relative_residual")
+        if self.e0 is None or self.e_end is None:
+            return {k: float("nan") for k in keys}
+        ke, pe, pc = self.e_end
+        ke0, pe0, pc0 = self.e0
+        w = self.work
+        out = {"input": w["input"], "kinetic": ke - ke0, "potential": pe - pe0 + pc - pc0,
+               "friction": w["friction"], "viscous": w["viscous"],
+               # normal-force work not stored in the contact springs: the contact damping
+               "impact": -w["normal"] - (pc - pc0)}
+        rest = sum(out[k] for k in ("kinetic", "potential", "friction", "viscous", "impact"))
+        out["residual"] = out["input"] - rest
+        scale = max(abs(out["input"]), abs(out["friction"]) + abs(out["kinetic"])
+                    + abs(out["potential"]), 1e-30)
+        out["relative_residual"] = out["residual"] / scale
+        return out
