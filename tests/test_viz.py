@@ -185,6 +185,39 @@ def test_two_runs_round_trip(tmp_path):
         assert t_imp.tolist() == [round(res.t[i_imp] * 1e9)]
 
 
+def test_blueprint_in_the_file_points_at_logged_entities(tmp_path):
+    """The blueprint store: a 3-D view, the six plots, the phase timeline, and every content
+    expression names entities the recording has."""
+    s = Structure()
+    path = tmp_path / "bp.rrd"
+    # 3 s: long enough for the synthetic flight (2-2.3 s), so the event markers exist too.
+    recording.save_runs([("reference", synthetic_result(s, duration=3.0)),
+                         ("mujoco", synthetic_result(s, engine="mujoco", duration=3.0))], s, path)
+    reader = RrdReader(path)
+    entities = {e for e, _ in read_rrd(path)}
+    classes, queries = [], []
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            classes += batch.column("ViewBlueprint:class_identifier").flatten().to_pylist()
+        if "ViewContents:query" in batch.schema.names:
+            queries += [q for row in batch.column("ViewContents:query").to_pylist() for q in row]
+    from viz.blueprint import PLOTS
+
+    assert sorted(classes).count("TimeSeries") == len(PLOTS) == 6
+    assert {"3D", "StateTimeline", "TextLog", "TextDocument"} <= set(classes)
+    for q in queries:
+        if q.startswith("$origin"):
+            continue
+        if q.endswith("/**"):
+            prefix = q[:-3]
+            assert any(e == prefix or e.startswith(prefix + "/") for e in entities), q
+        else:
+            assert q in entities, q
+    for run in ("reference", "mujoco"):
+        assert f"/{run}/plots/N_over_W" in queries and f"/{run}/world/**" in queries
+
+
 def test_force_arrows_and_bodies(tmp_path):
     s = Structure()
     res = synthetic_result(s, duration=2.0)

@@ -121,11 +121,18 @@ def _open_recording(args, run_names, *, recording_name: str):
     try:
         _open_sink(args, rec, build_blueprint(run_names))
     except (RuntimeError, OSError) as exc:
-        flag = next((f"--{f}" for f in _SINK_FLAGS if getattr(args, f, None) not in (None, False)),
-                    "--spawn (the default)")
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise _CommandError(f"{flag}: {first}") from None
+        raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
     return rec
+
+
+def _sink_flag(args) -> str:
+    return next((f"--{f}" for f in _SINK_FLAGS if getattr(args, f, None) not in (None, False)),
+                "--spawn (the default)")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _log_and_close(args, rec, runs, structure, *, notes: str) -> None:
@@ -133,7 +140,10 @@ def _log_and_close(args, rec, runs, structure, *, notes: str) -> None:
 
     try:
         log_runs(rec, runs, structure, notes=notes)
-        rec.flush()
+        try:
+            rec.flush()
+        except RuntimeError as exc:  # e.g. --connect with no viewer listening
+            raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
         if args.serve:
             import rerun as rr
 
