@@ -191,14 +191,15 @@ def timeseries_text(result: SimulationResult) -> str:
         "fp_x": result.f_pend[:, 0], "fp_y": result.f_pend[:, 1],
     }
     labels = result.phase_labels()
-    lines = [",".join(TIMESERIES_COLUMNS)]
-    numeric = [c for c in TIMESERIES_COLUMNS if c != "phase"]
-    table = np.column_stack([cols[c] for c in numeric])
     iphase = TIMESERIES_COLUMNS.index("phase")
-    for i, row in enumerate(table):
-        cells = [repr(float(v)) for v in row]
-        cells.insert(iphase, labels[i])
-        lines.append(",".join(cells))
+    # %.17g round-trips every float64 exactly
+    before = ",".join(["%.17g"] * iphase)
+    after = ",".join(["%.17g"] * (len(TIMESERIES_COLUMNS) - iphase - 1))
+    row_fmt = before + ",%s," + after
+    table = [cols[c] for c in TIMESERIES_COLUMNS if c != "phase"]
+    rows = zip(*(np.asarray(c, dtype=float).tolist() for c in table))
+    lines = [",".join(TIMESERIES_COLUMNS)]
+    lines.extend(row_fmt % (*r[:iphase], labels[i], *r[iphase:]) for i, r in enumerate(rows))
     return "\n".join(lines) + "\n"
 
 

@@ -1,0 +1,82 @@
+"""Benchmark of the reference solver (issue 2).
+
+Times the whole command
+
+    fps-mj simulate --engine reference --record corralitos --components xyz --case IV
+
+(40 s of record, default = converged tolerances) over repeated runs, then splits one run into
+start-up (imports, record reading, loading numba's cached machine code), solving and writing.
+
+Usage: python benchmarks/bench_reference.py [--repeats 5] [--json OUT.json]
+
+Public tools only (subprocess, time.perf_counter). The machine is shared: compare figures as
+ratios against a baseline measured in the same session.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+CMD = ["simulate", "--engine", "reference", "--record", "corralitos", "--components", "xyz",
+       "--case", "IV"]
+
+_SPLIT = r"""
+import json, sys, time, tempfile
+t0 = time.perf_counter()
+import reference_solver as rs
+from fps_mj import ground_motion as gm
+from fps_mj.results import write_result
+from fps_mj.scenario import Structure
+t1 = time.perf_counter()
+m = gm.load_record("corralitos", components="xyz")
+t2 = time.perf_counter()
+rs.simulate(Structure(), gm.free(duration=0.05), case="IV")   # loads the compiled code
+t3 = time.perf_counter()
+r = rs.simulate(Structure(), m, case="IV")
+t4 = time.perf_counter()
+write_result(r, tempfile.mkdtemp(), record="corralitos", components="xyz")
+t5 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "read_record_s": t2 - t1, "load_compiled_s": t3 - t2,
+                  "solve_s": t4 - t3, "write_s": t5 - t4, "steps": r.params["solver_steps"],
+                  "events": len(r.events), "status": r.status.value}))
+"""
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = p.parse_args(argv)
+
+    exe = [sys.executable, "-m", "fps_mj.cli"]
+    with tempfile.TemporaryDirectory() as out:
+        subprocess.run(exe + CMD + ["--out", out], check=True, capture_output=True)  # warm
+        walls = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            subprocess.run(exe + CMD + ["--out", out], check=True, capture_output=True)
+            walls.append(time.perf_counter() - t0)
+    split = json.loads(subprocess.run([sys.executable, "-c", _SPLIT], check=True,
+                                      capture_output=True, text=True).stdout)
+    figures = {"command": "fps-mj " + " ".join(CMD), "repeats": args.repeats,
+               "wall_min_s": min(walls), "wall_median_s": statistics.median(walls),
+               "wall_max_s": max(walls), "split": split}
+    print(f"{figures['command']}")
+    print(f"  whole command: min {min(walls):.3f} s, median {statistics.median(walls):.3f} s, "
+          f"max {max(walls):.3f} s over {args.repeats} runs")
+    print("  split of one run (in-process): " + ", ".join(
+        f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in split.items()))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(figures, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,73 @@
+"""`fps-mj simulate --engine reference` against the INTERFACE.md contract."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fps_mj.cli import main
+from fps_mj.results import PEAK_KEYS, read_timeseries
+
+REQUIRED_COLUMNS = ["t", "ub_x", "ub_y", "ub_z", "vb_x", "vb_y", "vb_z", "N", "f_x", "f_y",
+                    "V_x", "V_y", "phase"]
+SUMMARY_KEYS = ["engine", "case", "record", "components", "params", "status", "message",
+                "wall_s", "warnings", "peaks"]
+
+
+def test_simulate_writes_timeseries_and_summary(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", "--engine", "reference", "--record", "pulse", "--pulse-amp", "0.4",
+               "--pulse-period", "0.8", "--duration", "3", "--output-dt", "0.01", "--out",
+               str(out)])
+    assert rc == 0
+    ts = read_timeseries(out / "timeseries.csv")
+    assert list(ts)[: len(REQUIRED_COLUMNS)] == REQUIRED_COLUMNS
+    assert ts["t"][0] == 0.0 and ts["t"][-1] == pytest.approx(3.0)
+    np.testing.assert_allclose(np.diff(ts["t"]), 0.01, rtol=1e-9)
+    assert set(ts["phase"]) <= {"stick", "slip", "flight"}
+    assert "slip" in set(ts["phase"])  # a 0.4 g pulse exceeds mu = 0.07
+    summary = json.loads((out / "summary.json").read_text())
+    for k in SUMMARY_KEYS:
+        assert k in summary
+    assert summary["engine"] == "reference" and summary["case"] == "IV"
+    assert summary["status"] == "success"
+    assert list(summary["peaks"]) == list(PEAK_KEYS)
+    # peaks are over every internal step: never below the sampled maximum
+    assert summary["peaks"]["ub_max_m"] >= np.max(np.hypot(ts["ub_x"], ts["ub_y"]))
+    W = summary["params"]["W"]
+    assert summary["peaks"]["N_max_over_W"] >= ts["N"].max() / W * (1 - 1e-12)
+    for p in ("T0", "xi", "beta", "alpha", "mu", "R", "m_s", "solver_rtol"):
+        assert p in summary["params"]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--T0", "-1"], "--T0"),
+    (["--mu", "-0.1"], "--mu"),
+    (["--R", "0"], "--R"),
+    (["--e", "1.5"], "--e"),
+    (["--output-dt", "0"], "--output-dt"),
+    (["--components", "xq"], "xq"),
+    (["--record", "/no/such/file.AT2"], "/no/such/file.AT2"),
+    (["--ub0", "5"], "ub0"),
+])
+def test_bad_input_exits_nonzero_with_one_line_error(tmp_path, args, needle):
+    base = ["--engine", "reference", "--record", "free", "--duration", "1", "--out",
+            str(tmp_path / "o")]
+    # later flags override the base ones
+    proc = subprocess.run([sys.executable, "-m", "fps_mj.cli", "simulate", *base, *args],
+                          capture_output=True, text=True)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert needle in lines[0]
+    assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_reference_solver_imports_nothing_of_mujoco():
+    code = ("import sys, reference_solver, fps_mj.ground_motion, fps_mj.results; "
+            "print(any(m == 'mujoco' or m.startswith('mujoco.') for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "False"
