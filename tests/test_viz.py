@@ -431,3 +431,23 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
             assert n_over_w.min() == 0.0
             # "many times W" at impact, as the explanation says: at least 3 W.
             assert n_over_w.max() > 3.0
+
+
+@needs_reference
+@needs_mujoco
+def test_view_logs_both_engines(tmp_path):
+    """``fps-mj view --save``: both trees, each equal to that engine's run of the scenario (both
+    engines are deterministic: the same inputs give the same arrays, bit for bit)."""
+    from fps_mj import ground_motion
+    from fps_mj.cli import main, run_engine
+
+    path = tmp_path / "view.rrd"
+    argv = ["view", "--record", "pulse", "--pulse-amp", "0.3", "--duration", "2",
+            "--save", str(path)]
+    assert main(argv) == 0
+    s = Structure()
+    motion = ground_motion.load_record("pulse", pulse_amp_g=0.3, duration=2.0)
+    data = read_rrd(path)
+    for engine in ("reference", "mujoco"):
+        result = run_engine(engine, "IV", s, motion, ub0=0.0, output_dt=0.005)
+        check_run(data, engine, result, s)
