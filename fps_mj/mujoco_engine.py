@@ -66,7 +66,7 @@ __all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "co
 _DISHES = ("facets", "hfield")
 _SLIDERS = ("sphere", "lentil")
 #: Contact slots reported per step by the contact sensor (more contacts fail the run).
-_CONTACT_SLOTS = 10
+_CONTACT_SLOTS = 24
 #: Distance kept between the contact point and the dish rim [m].
 _RIM_MARGIN = 0.02
 #: Values per contact slot of the sensor: found, force (3, contact frame), dist, normal, tangent.
@@ -114,12 +114,12 @@ class MujocoSettings:
     plan_radius: float | None = None
     slider_radius: float = 0.2
     impedance: float = 0.01
-    impratio: float = 1.0
-    noslip_iterations: int = 20
+    impratio: float = 1.0e4
+    noslip_iterations: int = 0
     iterations: int = 50
     tolerance: float = 1e-10
-    stick_speed: float = 1.0e-3
-    chunk_steps: int = 20000
+    stick_speed: float = 1.0e-4
+    chunk_steps: int = 5000
 
     def __post_init__(self) -> None:
         _check_positive_setting("timestep", self.timestep)
@@ -734,3 +734,37 @@ class _Accumulator:
                     + abs(out["potential"]), 1e-30)
         out["relative_residual"] = out["residual"] / scale
         return out
+
+
+def write_mjcf(folder, structure: Structure | None = None,
+               settings: MujocoSettings | None = None) -> None:
+    """Write the model (``fps_single_storey.xml``) and a ``scene.xml`` into ``folder``.
+
+    The model is ``build_spec(structure, settings).to_xml()``; the scene includes it and adds a
+    floor, lights and a camera, Menagerie style. Defaults: the paper's structure, the default
+    settings.
+    """
+    from pathlib import Path
+
+    from .results import atomic_write_text
+
+    structure = structure or Structure()
+    spec = build_spec(structure, settings or MujocoSettings())
+    folder = Path(folder)
+    atomic_write_text(folder / "fps_single_storey.xml", spec.to_xml())
+    scene = mujoco.MjSpec()
+    scene.modelname = "fps_single_storey scene"
+    scene.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    scene.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    tex = scene.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
+                            rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3])
+    mat = scene.add_material(name="grid", texrepeat=[5, 5], reflectance=0.2)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    scene.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
+    scene.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                             pos=[0, 0, -0.25], material="grid", contype=0, conaffinity=0)
+    xml = scene.to_xml()
+    # the scene includes the model file (an <include> is not an MjSpec element)
+    xml = xml.replace("<worldbody>", '<include file="fps_single_storey.xml"/>\n\n  <worldbody>', 1)
+    atomic_write_text(folder / "scene.xml", xml)

@@ -1,0 +1,282 @@
+"""Physics checks of the MuJoCo engine against closed forms (issue 3, PHYSICS.md §3, §7).
+
+Every run is short (a few seconds of simulated time) so the file stays well under a minute.
+The ``measure_*`` helpers return the figures the issue asks to report; the tests bound them.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from fps_mj import ground_motion
+from fps_mj import mujoco_engine as me
+from fps_mj.results import Phase, Status
+from fps_mj.scenario import G, Structure
+
+MJCF = Path(__file__).resolve().parents[1] / "mjcf"
+RIGID = Structure(T0=0.0)
+
+
+def _motion(accel: np.ndarray, dt: float) -> ground_motion.GroundMotion:
+    return ground_motion.GroundMotion(dt=dt, accel=np.asarray(accel, dtype=float),
+                                      event="test", station="synthetic")
+
+
+# --- scenes ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("scene", sorted(MJCF.glob("*/scene.xml")), ids=lambda p: p.parent.name)
+def test_every_scene_compiles_and_steps_without_warnings(scene):
+    m = mujoco.MjModel.from_xml_path(str(scene))
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, int(round(1.0 / m.opt.timestep)))  # 1 s
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert np.all(np.isfinite(d.qpos))
+
+
+def test_mjcf_folder_is_not_empty():
+    assert list(MJCF.glob("*/scene.xml")), "no scene in mjcf/"
+
+
+# --- contact mapping: static deflection and restitution ------------------------------------
+
+def _touch(m, d, structure, idx):
+    """Pivot height at which the slider just touches the dish (zero contact force) [m]."""
+    me._initial_state(m, d, structure, idx, 0.0)
+    return float(d.qpos[idx.base_q[2]]) + structure.W / structure.kv_eff
+
+
+def measure_static_deflection(structure=RIGID, settings=None):
+    """Settled sinking of the pivot below first touch under W, over W / k_v [-]."""
+    settings = settings or me.MujocoSettings()
+    m = me.compile_model(structure, settings)
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, structure.rigid)
+    z_touch = _touch(m, d, structure, idx)
+    mujoco.mj_resetData(m, d)
+    d.qpos[idx.base_q[2]] = z_touch  # released at first touch, at rest
+    mujoco.mj_step(m, d, int(round(1.5 / m.opt.timestep)))  # settles: decay time 1/(zeta w) 0.1 s
+    assert sum(w.number for w in d.warning) == 0
+    return (z_touch - d.qpos[idx.base_q[2]]) / (structure.W / structure.kv_eff)
+
+
+def measure_restitution(structure=RIGID, settings=None, v0=0.05):
+    """Impact test without gravity: rebound / impact speed of the pivot at first touch [-].
+
+    Gravity is switched off (through the spec) so that the contact element alone acts, as in
+    the definition of e (PHYSICS.md §3).
+    """
+    settings = settings or me.MujocoSettings()
+    m = me.compile_model(structure, settings)
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, structure.rigid)
+    z_touch = _touch(m, d, structure, idx)
+    spec = me.build_spec(structure, settings)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    iz, vz = idx.base_q[2], idx.base_v[2]
+    d.qpos[iz] = z_touch
+    d.qvel[vz] = -v0
+    for _ in range(int(round(0.1 / m.opt.timestep))):
+        mujoco.mj_step(m, d)
+        if d.qpos[iz] > z_touch:
+            break
+    assert sum(w.number for w in d.warning) == 0 and d.qpos[iz] > z_touch
+    return d.qvel[vz] / v0
+
+
+def test_contact_row_mass_is_the_mapped_mass():
+    # the derivation scales solref by 1/m with m = 1/(J M^-1 J^T); MuJoCo's efc_R = (1-d)/d A
+    for structure in (RIGID, Structure()):
+        settings = me.MujocoSettings()
+        m = me.compile_model(structure, settings)
+        d = mujoco.MjData(m)
+        idx = me._Indices(m, structure.rigid)
+        me._initial_state(m, d, structure, idx, 0.0)
+        dd = settings.impedance
+        A = d.efc_R[0] * dd / (1 - dd)
+        np.testing.assert_allclose(1 / A, me.contact_mass(structure), rtol=1e-6)
+
+
+def test_static_deflection_is_W_over_kv():
+    # issue 3: within 2 % of W / k_v
+    assert measure_static_deflection() == pytest.approx(1.0, abs=0.02)
+
+
+def test_drop_restitution_is_e():
+    # issue 3: within +-0.02 of e. The impact speed (5 cm/s, peak penetration v0/w = 0.16 mm)
+    # keeps the slider below R theta_n^2 / 2 = 0.18 mm, where the three neighbouring facets'
+    # planes are reached (theta_n = h / (sqrt(3) (R + r_s))); deeper impacts engage them, adding
+    # their springs and dashpots, and restitution drops (a facet artefact, reported in issue 3).
+    assert measure_restitution(v0=0.05) == pytest.approx(RIGID.e, abs=0.02)
+
+
+# --- free vibration against the exact rigid pendulum with friction (PHYSICS.md §7) ----------
+
+def measure_free_vibration(settings=None):
+    s = Structure(T0=0.0, mu=0.03, R=1.0)
+    r = me.simulate(s, ground_motion.free(1.3, dt=0.005), ub0=0.2, output_dt=0.0005,
+                    settings=settings)
+    assert r.success, r.message
+    win = (r.t > 0.8) & (r.t < 1.2)
+    i = np.argmin(np.where(win, r.ub[:, 0], np.inf))
+    return -r.ub[i, 0], r.t[i], r
+
+
+def test_free_vibration_rebound_and_half_period():
+    rebound, t_half, _ = measure_free_vibration()
+    # exact rigid pendulum with friction, N = m g cos(theta) + m R theta_dot^2 (PHYSICS.md §7):
+    # first rebound 0.1397 m at t = 1.005 s; issue 3 tolerances 2 % and 1 %
+    assert rebound == pytest.approx(0.1397, rel=0.02)
+    assert t_half == pytest.approx(1.005, rel=0.01)
+
+
+# --- friction: breakaway, creep, sliding -----------------------------------------------------
+
+def measure_breakaway(settings=None, mu=0.07):
+    """Lateral acceleration at breakaway under a slow ramp, over mu g [-]."""
+    s = Structure(T0=0.0, mu=mu)
+    dt, T = 0.005, 3.0
+    t = np.arange(int(T / dt) + 1) * dt
+    rate = 1.5 * mu * G / T  # reaches 1.5 mu g at T: slow against the 2 s pendulum period
+    a = np.zeros((t.size, 3))
+    a[:, 0] = rate * t
+    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.0005)
+    assert r.success, r.message
+    # breakaway located from the kinematics after it: with the demand growing at ``rate`` past
+    # mu g, the slip speed grows as rate (t - t_b)^2 / 2, so the first sample above v_th
+    # (for good) lies sqrt(2 v_th / rate) after t_b
+    v_th = 1e-4
+    moving = np.linalg.norm(r.vb, axis=1) > v_th
+    k = int(np.argmax(moving & (np.cumsum(~moving[::-1])[::-1] == 0)))
+    t_b = r.t[k] - math.sqrt(2 * v_th / rate)
+    return rate * t_b / (mu * G)
+
+
+def test_breakaway_at_mu_W():
+    # issue 3: within 3 % of mu W (the pendulum term W x / R is < 1e-4 W before breakaway)
+    assert measure_breakaway() == pytest.approx(1.0, abs=0.03)
+
+
+def measure_creep(settings=None, mu=0.07, T=2.0):
+    """Slip speed of a base held by friction under 0.5 mu W of lateral demand [m/s]."""
+    s = Structure(T0=0.0, mu=mu)
+    dt = 0.005
+    t = np.arange(int(T / dt) + 1) * dt
+    a = np.zeros((t.size, 3))
+    a[:, 0] = 0.5 * mu * G * np.minimum(t / 0.2, 1.0)
+    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.005)
+    assert r.success, r.message
+    late = r.t >= T / 2
+    slope = np.polyfit(r.t[late], r.ub[late, 0], 1)[0]
+    return abs(slope)
+
+
+def test_creep_while_stuck_is_bounded():
+    v = measure_creep()
+    # the default settings must keep creep far below the stick threshold, so that a stuck
+    # bearing is labelled stick: a tenth of it (0.1 mm/s), i.e. < 0.4 mm over a 40 s record
+    assert v < 0.1 * me.MujocoSettings().stick_speed
+
+
+def measure_sliding_friction(settings=None):
+    """|F_mu| / (mu N) over slip samples of a 2-D (circular) slide [-], and their count."""
+    s = Structure(T0=0.0, mu=0.07)
+    dt, T = 0.005, 3.0
+    t = np.arange(int(T / dt) + 1) * dt
+    w = 2 * math.pi / 1.0
+    a = np.zeros((t.size, 3))
+    a[:, 0] = 0.3 * G * np.cos(w * t)
+    a[:, 1] = 0.3 * G * np.sin(w * t)
+    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.005)
+    assert r.success, r.message
+    speed = np.linalg.norm(r.vb, axis=1)
+    sel = (r.phase == int(Phase.SLIP)) & (speed > 0.02) & (r.t > 0.5)
+    ratio = np.linalg.norm(r.f_mu[sel], axis=1) / (s.mu * r.N[sel])
+    return ratio, np.ptp(r.ub[sel, 1])
+
+
+def test_sliding_2d_friction_is_mu_N():
+    ratio, y_span = measure_sliding_friction()
+    assert ratio.size > 100 and y_span > 0.01  # really 2-D
+    # issue 3: |F_mu| = mu N within 2 %
+    np.testing.assert_allclose(ratio, 1.0, atol=0.02)
+
+
+# --- uplift and impact -----------------------------------------------------------------------
+
+def flight_closed_form(amp_g: float, period: float) -> tuple[float, float]:
+    """Lift-off and landing times of a rigid body on a rigid support under a_z = A sin(w t).
+
+    Relative to the ground the body feels -(g + a_z); it leaves when g + a_z < 0 and flies
+    freely (z'' = -g - a_z) until z returns to 0.
+    """
+    A, w = amp_g * G, 2 * math.pi / period
+    t1 = (math.pi + math.asin(G / A)) / w
+
+    def v(t):  # relative vertical speed, integral of -(g + A sin w t) from t1
+        tt = min(t, period)
+        out = -G * (tt - t1) + (A / w) * (math.cos(w * tt) - math.cos(w * t1))
+        return out - G * max(t - period, 0.0)
+
+    def z(t):
+        tt = min(t, period)
+        out = (-0.5 * G * (tt - t1) ** 2 + (A / w) * (math.sin(w * tt) - math.sin(w * t1)) / w
+               - (A / w) * math.cos(w * t1) * (tt - t1))
+        if t > period:
+            out += v(period) * (t - period) - 0.5 * G * (t - period) ** 2
+        return out
+
+    t_peak = brentq(v, t1 + 1e-9, t1 + 10.0)
+    t2 = brentq(z, t_peak, t1 + 20.0)
+    return t1, t2
+
+
+def measure_uplift(settings=None, amp_g=1.5, period=0.5):
+    s = Structure(T0=0.0)
+    motion = ground_motion.pulse("z", amp_g, period, duration=1.0, dt=period / 500)
+    r = me.simulate(s, motion, settings=settings, output_dt=0.0005)
+    assert r.success, r.message
+    t1, t2 = flight_closed_form(amp_g, period)
+    fl = r.phase == int(Phase.FLIGHT)
+    i1 = int(np.argmax(fl))
+    i2 = i1 + int(np.argmin(fl[i1:]))
+    return dict(t1=t1, t2=t2, t1_mj=r.t[i1], t2_mj=r.t[i2], r=r, W=s.W)
+
+
+def test_uplift_flight_and_impact():
+    u = measure_uplift()
+    r = u["r"]
+    flight = u["t2_mj"] - u["t1_mj"]
+    # issue 3: flight time within 5 % of free-flight kinematics
+    assert flight == pytest.approx(u["t2"] - u["t1"], rel=0.05)
+    # N = 0 throughout the closed-form flight (its ends trimmed by 5 % of its length)
+    pad = 0.05 * (u["t2"] - u["t1"])
+    inside = (r.t > u["t1"] + pad) & (r.t < u["t2"] - pad)
+    assert inside.any() and np.all(r.N[inside] == 0)
+    assert r.peaks["uplift_s"] > 0
+    # the landing impact exceeds the weight
+    assert r.N[r.t > u["t2_mj"]].max() > u["W"]
+
+
+# --- divergence is an error ------------------------------------------------------------------
+
+def test_divergence_is_reported_as_failure():
+    # a 50 ms step against a 20 ms contact period: explicit contact integration explodes
+    settings = me.MujocoSettings(timestep=0.05)
+    r = me.simulate(RIGID, ground_motion.free(5.0, dt=0.05), ub0=0.1, output_dt=0.05,
+                    settings=settings)
+    assert r.status is Status.FAILED
+    assert "diverged" in r.message or "exceeds the dish capacity" in r.message
+    assert r.warnings
+
+
+def test_bad_output_dt_names_the_argument():
+    with pytest.raises(ValueError, match="output_dt"):
+        me.simulate(RIGID, ground_motion.free(0.1), output_dt=0.0003)
