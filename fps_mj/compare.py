@@ -1,0 +1,277 @@
+"""MuJoCo against the reference solver: metrics, ``compare.json`` and the report.
+
+``fps-mj compare --against IV|physical`` runs both engines on one scenario (INTERFACE.md) and
+writes ``mujoco/``, ``reference/``, ``compare.json`` and ``report.md`` with PNG figures:
+
+- time histories of ub, V and N (like the paper's Fig. 7);
+- the friction-force interaction f_mu,x against f_mu,y (Fig. 5);
+- force-deformation loops f_x against ub_x;
+- the bidirectional orbit ub_y against ub_x (Fig. 10).
+
+Metrics, per quantity (``QUANTITIES``):
+
+- ``peak_error = (mujoco - reference) / reference``, with the peaks taken over every internal
+  step where the engines report them (``summary.json`` peaks) and over the output samples
+  otherwise (``ub_y``);
+- ``nrmse``: the RMS over the common output samples of the difference of the two time
+  histories (the vector difference for ub, V and f), divided by the reference's peak.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .results import SimulationResult, atomic_write_text, write_result
+from .scenario import G, Structure
+
+QUANTITIES = ("ub_x", "ub_y", "ub", "V", "f", "N")
+
+#: What each quantity is, with its unit, for tables and plots.
+QUANTITY_LABELS = {
+    "ub_x": "isolator displacement x [m]",
+    "ub_y": "isolator displacement y [m]",
+    "ub": "isolator displacement, plan magnitude [m]",
+    "V": "base shear, plan magnitude [N]",
+    "f": "isolator force, plan magnitude [N]",
+    "N": "normal force N [N]",
+}
+
+
+def _history(r: SimulationResult, q: str) -> np.ndarray:
+    """The time history of quantity q: (n,) for scalars, (n x k) for vectors."""
+    return {
+        "ub_x": r.ub[:, 0], "ub_y": r.ub[:, 1], "ub": r.ub[:, :2], "V": r.V, "f": r.f,
+        "N": r.N,
+    }[q]
+
+
+def _peak(r: SimulationResult, q: str, structure: Structure) -> float:
+    """Peak over every internal step where the engine reports it, else over the samples."""
+    p = r.peaks
+    if q == "ub":
+        return float(p["ub_max_m"])
+    if q == "ub_x":
+        return float(p["ubx_max_m"])
+    if q == "V":
+        return float(p["V_max_over_msg"]) * structure.m_s * G
+    if q == "f":
+        return float(p["f_max_over_W"]) * structure.W
+    if q == "N":
+        return float(p["N_max_over_W"]) * structure.W
+    return float(np.max(np.abs(_history(r, q)))) if len(r.t) else float("nan")
+
+
+def _on_common_times(mj: SimulationResult, ref: SimulationResult, q: str):
+    """Both histories on the reference's output times (interpolating MuJoCo's if needed)."""
+    a = _history(mj, q)
+    b = _history(ref, q)
+    n = min(len(mj.t), len(ref.t))
+    if n and np.allclose(mj.t[:n], ref.t[:n], rtol=0, atol=1e-9):
+        return a[:n], b[:n]
+    a2 = a.reshape(len(mj.t), -1)
+    out = np.column_stack([np.interp(ref.t, mj.t, a2[:, j]) for j in range(a2.shape[1])])
+    return out.reshape(b.shape), b
+
+
+def compare_results(mj: SimulationResult, ref: SimulationResult, structure: Structure) -> dict:
+    """Peak errors and NRMSE of MuJoCo against the reference (the ``compare.json`` layout).
+
+    Parameters
+    ----------
+    mj, ref : SimulationResult
+        The MuJoCo run and the reference run of the same scenario.
+    structure : Structure
+        Its parameters (for converting normalised peaks to newtons).
+    """
+    quantities = {}
+    for q in QUANTITIES:
+        pm = _peak(mj, q, structure)
+        pr = _peak(ref, q, structure)
+        a, b = _on_common_times(mj, ref, q)
+        diff = (a - b).reshape(len(b), -1)
+        rms = float(np.sqrt(np.mean(np.sum(diff**2, axis=1)))) if len(b) else float("nan")
+        quantities[q] = {
+            "mujoco_peak": pm,
+            "reference_peak": pr,
+            "peak_error": (pm - pr) / pr if pr != 0 else (0.0 if pm == 0 else math.inf),
+            "nrmse": rms / pr if pr != 0 else (0.0 if rms == 0 else math.inf),
+            "unit": QUANTITY_LABELS[q].rsplit("[", 1)[1].rstrip("]"),
+        }
+    return {
+        "quantities": quantities,
+        "mujoco": {"status": mj.status.value, "message": mj.message, "wall_s": mj.wall_s},
+        "reference": {"status": ref.status.value, "message": ref.message, "case": ref.case,
+                      "wall_s": ref.wall_s},
+    }
+
+
+# --- report ------------------------------------------------------------------------------
+def _figures(mj: SimulationResult, ref: SimulationResult, structure: Structure,
+             out: Path) -> list[tuple[str, str]]:
+    """Write the PNG figures; return (file name, caption) pairs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    W = structure.W
+    msg = structure.m_s * G
+    lab_mj, lab_ref = "MuJoCo", f"reference (case {ref.case})"
+    sty_mj = dict(color="tab:red", lw=1.0, label=lab_mj)
+    sty_ref = dict(color="k", lw=1.0, ls="--", label=lab_ref)
+    figs = []
+
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    for ax, (y_mj, y_ref, ylabel) in zip(axes, [
+        (mj.ub[:, 0], ref.ub[:, 0], "ub_x [m]"),
+        (mj.ub[:, 1], ref.ub[:, 1], "ub_y [m]"),
+        (np.hypot(mj.V[:, 0], mj.V[:, 1]) / msg, np.hypot(ref.V[:, 0], ref.V[:, 1]) / msg,
+         "|V| / (m_s g) [-]"),
+        (mj.N / W, ref.N / W, "N / W [-]"),
+    ]):
+        ax.plot(ref.t, y_ref, **sty_ref)
+        ax.plot(mj.t, y_mj, **sty_mj)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle("Time histories (cf. the paper's Fig. 7)")
+    fig.tight_layout()
+    fig.savefig(out / "time_histories.png", dpi=110)
+    plt.close(fig)
+    figs.append(("time_histories.png", "Isolator displacement, base shear and normal force."))
+
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.plot(ref.f_mu[:, 0] / W, ref.f_mu[:, 1] / W, **sty_ref)
+    ax.plot(mj.f_mu[:, 0] / W, mj.f_mu[:, 1] / W, **sty_mj)
+    th = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(structure.mu * np.cos(th), structure.mu * np.sin(th), color="tab:blue", lw=0.8,
+            ls=":", label="mu W (N = W)")
+    ax.set_xlabel("f_mu,x / W [-]")
+    ax.set_ylabel("f_mu,y / W [-]")
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title("Friction-force interaction (cf. Fig. 5)")
+    fig.tight_layout()
+    fig.savefig(out / "friction_interaction.png", dpi=110)
+    plt.close(fig)
+    figs.append(("friction_interaction.png", "Friction force in plan, normalised by W."))
+
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    ax.plot(ref.ub[:, 0], ref.f[:, 0] / W, **sty_ref)
+    ax.plot(mj.ub[:, 0], mj.f[:, 0] / W, **sty_mj)
+    ax.set_xlabel("ub_x [m]")
+    ax.set_ylabel("f_x / W [-]")
+    ax.legend(loc="upper left")
+    ax.grid(alpha=0.3)
+    ax.set_title("Force-deformation loops")
+    fig.tight_layout()
+    fig.savefig(out / "force_deformation.png", dpi=110)
+    plt.close(fig)
+    figs.append(("force_deformation.png", "Isolator force against displacement along x."))
+
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.plot(ref.ub[:, 0], ref.ub[:, 1], **sty_ref)
+    ax.plot(mj.ub[:, 0], mj.ub[:, 1], **sty_mj)
+    ax.set_xlabel("ub_x [m]")
+    ax.set_ylabel("ub_y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="upper right")
+    ax.grid(alpha=0.3)
+    ax.set_title("Isolator orbit (cf. Fig. 10)")
+    fig.tight_layout()
+    fig.savefig(out / "orbit.png", dpi=110)
+    plt.close(fig)
+    figs.append(("orbit.png", "Bidirectional orbit of the isolator in plan."))
+    return figs
+
+
+def write_report(mj: SimulationResult, ref: SimulationResult, structure: Structure,
+                 metrics: dict, out_dir: str | os.PathLike, *, scenario: str) -> None:
+    """Write ``report.md`` and its PNG figures into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = _figures(mj, ref, structure, out)
+    lines = [
+        "# MuJoCo against the reference solver",
+        "",
+        f"Scenario: {scenario}. Reference: case {ref.case}. "
+        f"MuJoCo wall time {mj.wall_s:.2f} s, reference {ref.wall_s:.3f} s.",
+        "",
+        "| quantity | MuJoCo peak | reference peak | peak error | NRMSE |",
+        "|---|---|---|---|---|",
+    ]
+    for q, m in metrics["quantities"].items():
+        lines.append(f"| {QUANTITY_LABELS[q]} | {m['mujoco_peak']:.5g} | "
+                     f"{m['reference_peak']:.5g} | {100 * m['peak_error']:+.2f} % | "
+                     f"{100 * m['nrmse']:.2f} % |")
+    lines += ["", "Peak error = (MuJoCo − reference) / reference. NRMSE = RMS of the difference "
+              "of the time histories over the reference's peak.", ""]
+    for name, caption in figs:
+        lines += [f"![{caption}]({name})", "", caption, ""]
+    atomic_write_text(out / "report.md", "\n".join(lines))
+
+
+def run_compare(structure: Structure, motion, *, against: str = "IV", ub0: float = 0.0,
+                output_dt: float = 0.005, settings=None):
+    """Run MuJoCo and the reference case ``against`` on one scenario.
+
+    Returns
+    -------
+    (mujoco_result, reference_result, metrics)
+    """
+    import reference_solver
+
+    from . import mujoco_engine
+
+    if against not in ("IV", "physical"):
+        raise ValueError(f"--against must be IV or physical, got {against!r}")
+    ref = reference_solver.simulate(structure, motion, case=against, ub0=ub0,
+                                    output_dt=output_dt)
+    mj = mujoco_engine.simulate(structure, motion, ub0=ub0, output_dt=output_dt,
+                                settings=settings)
+    return mj, ref, compare_results(mj, ref, structure)
+
+
+def _cmd_compare(args) -> int:
+    import sys
+
+    from .cli import motion_from_args, structure_from_args
+
+    structure = structure_from_args(args)
+    motion = motion_from_args(args)
+    mj, ref, metrics = run_compare(structure, motion, against=args.against, ub0=args.ub0,
+                                   output_dt=args.output_dt)
+    out = Path(args.out)
+    write_result(mj, out / "mujoco", record=args.record, components=args.components)
+    write_result(ref, out / "reference", record=args.record, components=args.components)
+    atomic_write_text(out / "compare.json", json.dumps(metrics, indent=2) + "\n")
+    scenario = f"record {args.record}, components {args.components}, T0 {args.T0} s"
+    write_report(mj, ref, structure, metrics, out, scenario=scenario)
+    failed = [n for n, r in (("mujoco", mj), ("reference", ref)) if not r.success]
+    for n in failed:
+        r = mj if n == "mujoco" else ref
+        print(f"fps-mj compare: {n} run failed: {r.message}", file=sys.stderr)
+    if failed:
+        return 2
+    q = metrics["quantities"]
+    print("  ".join(f"{k}: {100 * v['peak_error']:+.1f}% (nrmse {100 * v['nrmse']:.1f}%)"
+                    for k, v in q.items()) + f" -> {out / 'report.md'}")
+    return 0
+
+
+def register(subparsers) -> None:
+    from .cli import add_scenario_arguments
+
+    p = subparsers.add_parser("compare", help="run MuJoCo and the reference on one scenario")
+    add_scenario_arguments(p, engine=False)
+    p.add_argument("--against", choices=("IV", "physical"), default="IV",
+                   help="reference case that MuJoCo is held against (default IV)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_cmd_compare)

@@ -1,0 +1,165 @@
+"""``fps-mj validate``: the fixed validation suite of MuJoCo against the reference solver.
+
+Every check runs MuJoCo at its default settings and the reference solver on one scenario and
+compares one quantity with a tolerance set by issue 4 (never widened to pass):
+
+- no uplift, against case IV: peak |ub| within 2 %, peak V within 3 %, max N within 3 %,
+  NRMSE of ub below 5 %;
+- with uplift, against the physical gap model: total uplift time within 10 %, peak impact N
+  within 15 %.
+
+It prints one row per check (scenario, quantity, error, tolerance, PASS/FAIL), writes
+``validation.json`` with ``--out``, and exits non-zero if any check fails.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from . import ground_motion as gm
+from .results import atomic_write_text
+from .scenario import Structure
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """One validation scenario: a structure, a motion and the reference case it is held to."""
+
+    name: str
+    structure: Structure
+    record: str
+    against: str  # "IV" or "physical"
+    components: str = "xyz"
+    duration: float | None = None
+    pulse: tuple = ()  # (axis, amp_g, period) for record "pulse"
+
+    def motion(self):
+        kw = {}
+        if self.pulse:
+            kw = dict(pulse_axis=self.pulse[0], pulse_amp_g=self.pulse[1],
+                      pulse_period=self.pulse[2])
+        return gm.load_record(self.record, components=self.components,
+                              duration=self.duration, **kw)
+
+
+@dataclasses.dataclass(frozen=True)
+class Check:
+    """One quantity of one scenario, with its tolerance (a fraction)."""
+
+    scenario: str
+    quantity: str   # "ub_peak", "V_peak", "N_max", "ub_nrmse", "uplift_time", "impact_N"
+    tolerance: float
+
+
+#: The fixed suite. Lateral impulse: the paper's Fig. 4 parameters (T0 = 0.5 s, beta = 7,
+#: alpha = 0.2, and the rigid superstructure), driven by one full sine cycle of 1 g, 0.5 s.
+#: Uplift: a vertical full sine of 1.5 g, 0.5 s lifts the bearing off (beyond g).
+SCENARIOS = (
+    Scenario("impulse, T0 0.5 s", Structure(), "pulse", "IV", duration=6.0,
+             pulse=("x", 1.0, 0.5)),
+    Scenario("impulse, rigid", Structure(T0=0.0), "pulse", "IV", duration=6.0,
+             pulse=("x", 1.0, 0.5)),
+    Scenario("corralitos xyz, T0 0.5 s", Structure(), "corralitos", "IV"),
+    Scenario("uplift pulse, rigid", Structure(T0=0.0), "pulse", "physical", duration=2.5,
+             pulse=("z", 1.5, 0.5)),
+    Scenario("uplift pulse, T0 0.5 s", Structure(), "pulse", "physical", duration=2.5,
+             pulse=("z", 1.5, 0.5)),
+)
+
+_NO_UPLIFT = (("ub_peak", 0.02), ("V_peak", 0.03), ("N_max", 0.03), ("ub_nrmse", 0.05))
+_UPLIFT = (("uplift_time", 0.10), ("impact_N", 0.15))
+
+CHECKS = tuple(
+    Check(s.name, q, tol)
+    for s in SCENARIOS
+    for q, tol in (_NO_UPLIFT if s.against == "IV" else _UPLIFT)
+)
+
+
+def _error(quantity: str, mj, ref, metrics) -> float:
+    """The signed error of one check (a fraction); NRMSE is positive by definition."""
+    q = metrics["quantities"]
+    if quantity == "ub_peak":
+        return q["ub"]["peak_error"]
+    if quantity == "V_peak":
+        return q["V"]["peak_error"]
+    if quantity in ("N_max", "impact_N"):
+        return q["N"]["peak_error"]
+    if quantity == "ub_nrmse":
+        return q["ub"]["nrmse"]
+    if quantity == "uplift_time":
+        a, b = mj.peaks["uplift_s"], ref.peaks["uplift_s"]
+        return (a - b) / b if b > 0 else float("inf")
+    raise ValueError(f"unknown check quantity {quantity!r}")
+
+
+def run_validation(checks=None, scenarios=None, *, progress=None) -> list[dict]:
+    """Run the suite; one row per check.
+
+    Parameters
+    ----------
+    checks : sequence of Check, optional
+        Default: the fixed suite ``CHECKS``.
+    scenarios : sequence of Scenario, optional
+        Default: ``SCENARIOS``.
+    progress : callable(str), optional
+        Called with the name of each scenario as it starts.
+
+    Returns
+    -------
+    list of dict
+        ``scenario, quantity, error, tolerance, passed, mujoco, reference, message``.
+    """
+    from .compare import run_compare
+
+    checks = CHECKS if checks is None else checks
+    scenarios = SCENARIOS if scenarios is None else scenarios
+    by_name = {s.name: s for s in scenarios}
+    rows = []
+    for name in dict.fromkeys(c.scenario for c in checks):
+        s = by_name[name]
+        if progress:
+            progress(name)
+        mj, ref, metrics = run_compare(s.structure, s.motion(), against=s.against)
+        for c in (c for c in checks if c.scenario == name):
+            ok_runs = mj.success and ref.success
+            err = _error(c.quantity, mj, ref, metrics) if ok_runs else float("nan")
+            rows.append({
+                "scenario": name, "against": s.against, "quantity": c.quantity,
+                "error": err, "tolerance": c.tolerance,
+                "passed": bool(ok_runs and abs(err) <= c.tolerance),
+                "mujoco_wall_s": mj.wall_s,
+                "message": "" if ok_runs else f"mujoco: {mj.message}; reference: {ref.message}",
+            })
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    head = f"{'scenario':28s} {'vs':9s} {'quantity':12s} {'error':>9s} {'tolerance':>9s}  result"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        lines.append(f"{r['scenario']:28s} {r['against']:9s} {r['quantity']:12s} "
+                     f"{100 * r['error']:+8.2f}% {100 * r['tolerance']:8.1f}%  "
+                     f"{'PASS' if r['passed'] else 'FAIL'}"
+                     + (f"  ({r['message']})" if r["message"] else ""))
+    n_fail = sum(not r["passed"] for r in rows)
+    lines.append(f"{len(rows) - n_fail} passed, {n_fail} failed")
+    return "\n".join(lines)
+
+
+def _cmd_validate(args) -> int:
+    rows = run_validation(progress=lambda n: print(f"running {n} ...", file=sys.stderr))
+    print(format_table(rows))
+    if args.out:
+        atomic_write_text(Path(args.out) / "validation.json",
+                          json.dumps({"checks": rows}, indent=2) + "\n")
+    return 0 if all(r["passed"] for r in rows) else 1
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("validate", help="run the fixed validation suite (PASS/FAIL)")
+    p.add_argument("--out", default=None, help="also write validation.json into this folder")
+    p.set_defaults(func=_cmd_validate)
