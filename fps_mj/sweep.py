@@ -1,0 +1,1030 @@
+"""Parameter sweeps: many records x periods x parameters, in parallel, resumable (``fps-mj sweep``).
+
+A sweep is declared in a TOML file (../shared/INTERFACE.md, ``fps-mj sweep``) or with flags::
+
+    records    = ["corralitos", "elcentro", "pacoima"]   # names, files or folders
+    components = ["xyz"]                                 # one entry per variant
+    T0    = "0.1:3:20"                # 20 periods from 0.1 s to 3 s; or a list [0.1, 0.5]
+    alpha = [0.2]
+    beta  = [7]
+    runs  = [{engine = "reference", case = "I"}, {engine = "reference", case = "IV"}]
+    mu    = [0.05, 0.07]              # any other simulate parameter: a scalar or a list
+
+The sweep is the cartesian product of every list. Results go to ``DIR``:
+
+- ``rows.jsonl``: the journal. One JSON object a line per finished run, keyed by a hash of the
+  run's parameters (``key``); each line is written, flushed and fsynced when its task finishes,
+  so a killed sweep loses at most the tasks in flight. A truncated last line (a kill during the
+  write) is ignored and cut off on restart.
+- ``results.csv``: one row per run, rebuilt atomically from the journal (columns: ``record,
+  components, T0, alpha, beta, engine, case``, the other parameters the spec names, ``status,
+  message, wall_s``, the :data:`fps_mj.results.PEAK_KEYS`, and ``key``).
+- ``spec.toml`` (the spec as given) and ``sweep.json`` (the normalised spec, which identifies the
+  sweep: a rerun with the same spec resumes it and computes only the missing or failed runs; a
+  different spec is refused unless ``overwrite``).
+- ``plots/*.png`` (:mod:`fps_mj.sweep_plots`).
+
+Execution uses Dask distributed: a :class:`distributed.LocalCluster` of single-threaded worker
+processes by default, or an existing cluster by scheduler address. Runs that share a ground
+motion, engine and case are batched into one task; each ground motion is loaded once, by the
+client, and sent to the workers with the tasks, so workers need fps-mj installed but not the
+record files. A run that fails (bad record, solver failure, any exception) becomes a row with
+status ``failed`` and its message; the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Callable
+
+from .results import PEAK_KEYS, Status, atomic_write_text
+
+__all__ = [
+    "SweepError", "SweepSpec", "SweepProgress", "SweepReport", "load_spec", "spec_from_dict",
+    "expand_runs", "run_sweep", "read_journal", "results_columns", "register",
+]
+
+#: Engines and the reference model cases (INTERFACE.md).
+ENGINES = ("reference", "mujoco")
+CASES = ("I", "II", "III", "IV", "physical")
+
+#: The fixed leading columns of results.csv (INTERFACE.md).
+CORE_COLUMNS = ("record", "components", "T0", "alpha", "beta", "engine", "case")
+#: Status columns, after the other swept parameters.
+STATUS_COLUMNS = ("status", "message", "wall_s")
+
+#: The core axes of a sweep and their defaults (the paper's, PHYSICS.md §1).
+_CORE_DEFAULTS = {"components": ["xyz"], "T0": [0.5], "alpha": [0.2], "beta": [7.0]}
+
+#: Every other parameter a run takes, its default and its unit (the ``simulate`` options).
+#: ``kv = None`` means the Structure's default (W / 0.1 mm); ``duration = None`` the record's.
+PARAMS = {
+    "xi": (0.05, "[-] structural damping ratio"),
+    "mu": (0.07, "[-] friction coefficient"),
+    "R": (1.0, "[m] dish radius"),
+    "e": (0.9, "[-] restitution of the gap model"),
+    "kv": (None, "[N/m] gap-element normal stiffness"),
+    "m_s": (1.0e5, "[kg] superstructure mass"),
+    "scale": (1.0, "[-] record scale factor"),
+    "duration": (None, "[s] simulated time"),
+    "ub0": (0.0, "[m] initial isolator displacement x"),
+    "output_dt": (0.005, "[s] output sample interval"),
+    "pulse_axis": ("x", "axis of the 'pulse' record"),
+    "pulse_amp": (0.5, "[g] amplitude of the 'pulse' record"),
+    "pulse_period": (1.0, "[s] period of the 'pulse' record"),
+}
+_STRING_PARAMS = ("pulse_axis",)
+#: Parameters that change the ground motion (the client loads one motion per combination).
+_MOTION_PARAMS = ("scale", "duration", "pulse_axis", "pulse_amp", "pulse_period")
+_STRUCTURE_PARAMS = ("xi", "mu", "R", "e", "kv", "m_s")
+
+#: Most runs in one task, per engine: a reference run takes ~0.05-0.5 s, so 20 of them make a
+#: task of a few seconds (Dask's overhead, ~1 ms a task, is then negligible) while a killed
+#: sweep loses little; a MuJoCo run takes seconds, so it goes in small tasks.
+_MAX_BATCH = {"reference": 20, "mujoco": 2}
+
+_JOURNAL = "rows.jsonl"
+_RESULTS = "results.csv"
+_SPEC_COPY = "spec.toml"
+_SPEC_JSON = "sweep.json"
+_LOCK = ".sweep.lock"
+_JOURNAL_VERSION = 1
+
+
+class SweepError(ValueError):
+    """A bad sweep spec, output folder or cluster; the message names the key, file or address."""
+
+
+# --------------------------------------------------------------------------------------------
+# The spec
+# --------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """A normalised sweep: every axis a tuple of values (the sweep is their product).
+
+    Attributes
+    ----------
+    records : tuple of str
+        Record entries as written: built-in names, ``FILE[,FILE,FILE]`` or folders (a folder of
+        record subfolders gives one record per subfolder).
+    components : tuple of str
+        Ground-motion components that act, one entry per variant (``"xyz"``, ``"x"``, ...).
+    T0, alpha, beta : tuple of float
+        Fixed-base period [s], mass ratio m_b/m_s [-] and vertical/lateral frequency ratio [-].
+    runs : tuple of (engine, case)
+        ``("reference", "IV")``, ``("mujoco", "mujoco")`` (MuJoCo has no case), ...
+    params : dict
+        The other parameters (:data:`PARAMS`) that the spec names: name -> tuple of values.
+    base_dir : str
+        Folder that relative record paths are taken from (the spec file's folder).
+    text : str
+        The spec as TOML, copied into the output folder.
+    """
+
+    records: tuple
+    components: tuple
+    T0: tuple
+    alpha: tuple
+    beta: tuple
+    runs: tuple
+    params: dict
+    base_dir: str
+    text: str
+
+    def identity(self) -> dict:
+        """The JSON-able normalised spec that identifies the sweep (resume vs. refuse)."""
+        return {
+            "records": [_resolve_entry(r, Path(self.base_dir))[1] for r in self.records],
+            "components": list(self.components), "T0": list(self.T0),
+            "alpha": list(self.alpha), "beta": list(self.beta),
+            "runs": [list(r) for r in self.runs],
+            "params": {k: list(v) for k, v in sorted(self._all_params().items())},
+        }
+
+    def _all_params(self) -> dict:
+        out = {k: (d,) for k, (d, _) in PARAMS.items()}
+        out.update(self.params)
+        return out
+
+
+def _values(name: str, raw, *, kind: str = "float") -> tuple:
+    """A spec value as a tuple: a scalar, a list, or ranges ``"start:stop:num"`` (inclusive)."""
+    items = raw if isinstance(raw, list) else [raw]
+    if not items:
+        raise SweepError(f"{name}: empty list")
+    out = []
+    for item in items:
+        if kind == "str":
+            if not isinstance(item, str) or not item.strip():
+                raise SweepError(f"{name}: expected a string, got {item!r}")
+            out.append(item.strip())
+            continue
+        if isinstance(item, bool):
+            raise SweepError(f"{name}: expected a number, got {item!r}")
+        if isinstance(item, (int, float)):
+            out.append(float(item))
+            continue
+        if isinstance(item, str) and item.count(":") == 2:
+            a, b, n = item.split(":")
+            try:
+                start, stop, num = float(a), float(b), int(n)
+            except ValueError:
+                raise SweepError(f"{name}: range {item!r} must be start:stop:num, e.g. "
+                                 f"0.1:3:20") from None
+            if num < 1:
+                raise SweepError(f"{name}: range {item!r} needs num >= 1")
+            # numpy.linspace's formula, written out so that values are plain floats
+            step = (stop - start) / (num - 1) if num > 1 else 0.0
+            out.extend(start + i * step if i < num - 1 else stop for i in range(num))
+            continue
+        if isinstance(item, str):
+            try:
+                out.append(float(item))
+                continue
+            except ValueError:
+                pass
+        raise SweepError(f"{name}: expected a number, a list or a range start:stop:num, got "
+                         f"{item!r}")
+    bad = [v for v in out if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        raise SweepError(f"{name}: values must be finite, got {bad[0]!r}")
+    return tuple(dict.fromkeys(out))  # drop repeats, keep order
+
+
+def _runs(raw) -> tuple:
+    if not isinstance(raw, list) or not raw:
+        raise SweepError(f"runs: expected a list of {{engine = ..., case = ...}}, got {raw!r}")
+    out = []
+    for i, entry in enumerate(raw):
+        if not isinstance(entry, dict):
+            raise SweepError(f"runs[{i}]: expected {{engine = ..., case = ...}}, got {entry!r}")
+        unknown = set(entry) - {"engine", "case"}
+        if unknown:
+            raise SweepError(f"runs[{i}]: unknown key(s) {sorted(unknown)}; use engine and case")
+        engine = entry.get("engine", "reference")
+        if engine not in ENGINES:
+            raise SweepError(f"runs[{i}].engine must be one of {ENGINES}, got {engine!r}")
+        if engine == "mujoco":
+            case = entry.get("case", "mujoco")
+            if case != "mujoco":
+                raise SweepError(f"runs[{i}]: engine 'mujoco' takes no case (its contact model "
+                                 f"is the physics); drop case = {case!r}")
+        else:
+            case = entry.get("case", "IV")
+            if case not in CASES:
+                raise SweepError(f"runs[{i}].case must be one of {CASES}, got {case!r}")
+        out.append((engine, case))
+    return tuple(dict.fromkeys(out))
+
+
+def spec_from_dict(data: dict, *, base_dir: str | os.PathLike = ".",
+                   text: str | None = None) -> SweepSpec:
+    """Check and normalise a sweep given as a dict (the parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        Keys: ``records`` (required), ``components``, ``T0`` [s], ``alpha`` [-], ``beta`` [-],
+        ``runs``, and any of :data:`PARAMS`. Numbers may be scalars, lists or ranges
+        ``"start:stop:num"``.
+    base_dir : path
+        Folder that relative record paths are taken from.
+    text : str, optional
+        The spec's TOML text (default: generated from ``data``).
+
+    Raises
+    ------
+    SweepError
+        An unknown key or a bad value; the message names the key.
+    """
+    allowed = {"records", "runs", *_CORE_DEFAULTS, *PARAMS}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise SweepError(f"unknown key(s) {unknown} in the sweep spec; known keys: "
+                         f"{', '.join(sorted(allowed))}")
+    if "records" not in data:
+        raise SweepError("records: the sweep spec must name at least one record")
+    records = _values("records", data["records"], kind="str")
+    components = _values("components", data.get("components", _CORE_DEFAULTS["components"]),
+                         kind="str")
+    for c in components:
+        if not c or set(c) - set("xyz") or len(set(c)) != len(c):
+            raise SweepError(f"components: each entry is a combination of x, y and z, got {c!r}")
+    core = {k: _values(k, data.get(k, _CORE_DEFAULTS[k])) for k in ("T0", "alpha", "beta")}
+    runs = _runs(data.get("runs", [{"engine": "reference", "case": "IV"}]))
+    params = {}
+    for name in PARAMS:
+        if name in data:
+            params[name] = _values(name, data[name],
+                                   kind="str" if name in _STRING_PARAMS else "float")
+    base_dir = str(Path(base_dir).resolve())
+    if text is None:
+        text = _to_toml(data)
+    return SweepSpec(records=records, components=components, runs=runs, params=params,
+                     base_dir=base_dir, text=text, **core)
+
+
+def load_spec(path: str | os.PathLike, *, overrides: dict | None = None) -> SweepSpec:
+    """Read a sweep spec from a TOML file; ``overrides`` (from flags) replace its keys.
+
+    Relative record paths are taken from the spec file's folder.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read the sweep spec ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{path}: not valid TOML ({exc})") from None
+    if overrides:
+        data.update(overrides)
+        text = _to_toml(data)
+    return spec_from_dict(data, base_dir=path.parent, text=text)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # a TOML basic string is a JSON string
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise SweepError(f"cannot write {v!r} to TOML")
+
+
+def _to_toml(data: dict) -> str:
+    lines = ["# fps-mj sweep spec (written by fps-mj)"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in data.items()]
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------------------------
+# Records and runs
+# --------------------------------------------------------------------------------------------
+
+
+def _is_builtin(entry: str) -> bool:
+    from .ground_motion import BUILTIN_RECORDS
+
+    return entry.strip().lower() in (*BUILTIN_RECORDS, "free", "pulse")
+
+
+def _resolve_entry(entry: str, base: Path) -> tuple[str, str]:
+    """(label, loadable spec) of one record entry: built-in names as they are, paths resolved."""
+    if _is_builtin(entry):
+        return entry.strip().lower(), entry.strip().lower()
+    parts = [p.strip() for p in entry.split(",")]
+    resolved = [str((base / p).resolve()) if p else "" for p in parts]
+    return entry, ",".join(resolved)
+
+
+def expand_records(spec: SweepSpec) -> list[tuple[str, str]]:
+    """The records of the sweep as (label, loadable spec) pairs.
+
+    A folder that holds subfolders gives one record per subfolder (sorted by name), labelled
+    ``folder/subfolder``; any other folder is one record (three component files).
+    """
+    out = []
+    for entry in spec.records:
+        label, resolved = _resolve_entry(entry, Path(spec.base_dir))
+        p = Path(resolved)
+        if "," not in resolved and p.is_dir():
+            subs = sorted(d for d in p.iterdir() if d.is_dir() and not d.name.startswith("."))
+            if subs:
+                out.extend((f"{label.rstrip('/')}/{d.name}", str(d)) for d in subs)
+                continue
+        out.append((label, resolved))
+    return list(dict.fromkeys(out))
+
+
+def run_key(run: dict) -> str:
+    """Hash of a run's parameters (everything but the record's resolved path)."""
+    ident = {k: v for k, v in run.items() if k not in ("record_spec", "key")}
+    blob = json.dumps(ident, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def expand_runs(spec: SweepSpec) -> list[dict]:
+    """Every run of the sweep, in table order, each a dict with its ``key``.
+
+    Order: record, components, (engine, case), the other parameters, alpha, beta, T0 (T0
+    fastest), so that the runs of one spectrum are adjacent.
+    """
+    params = spec._all_params()
+    names = list(PARAMS)
+    runs = []
+    seen = set()
+    for (label, resolved), comp, (engine, case), extra in itertools.product(
+            expand_records(spec), spec.components, spec.runs,
+            itertools.product(*(params[n] for n in names))):
+        for alpha, beta, T0 in itertools.product(spec.alpha, spec.beta, spec.T0):
+            run = {"record": label, "record_spec": resolved, "components": comp, "T0": T0,
+                   "alpha": alpha, "beta": beta, "engine": engine, "case": case,
+                   **dict(zip(names, extra))}
+            run["key"] = run_key(run)
+            if run["key"] not in seen:
+                seen.add(run["key"])
+                runs.append(run)
+    return runs
+
+
+def results_columns(spec: SweepSpec) -> list[str]:
+    """Columns of results.csv: INTERFACE.md's, the other parameters named in the spec, ``key``."""
+    return [*CORE_COLUMNS, *(n for n in PARAMS if n in spec.params), *STATUS_COLUMNS,
+            *PEAK_KEYS, "key"]
+
+
+# --------------------------------------------------------------------------------------------
+# Worker side
+# --------------------------------------------------------------------------------------------
+
+
+def _motion_key(run: dict) -> tuple:
+    return (run["record_spec"], run["components"], *(run[n] for n in _MOTION_PARAMS))
+
+
+def _load_motion(run: dict):
+    from .ground_motion import load_record
+
+    return load_record(run["record_spec"], components=run["components"], scale=run["scale"],
+                       duration=run["duration"], pulse_axis=run["pulse_axis"],
+                       pulse_amp_g=run["pulse_amp"], pulse_period=run["pulse_period"])
+
+
+def _one_line(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split())
+    return msg if isinstance(exc, ValueError) and msg else f"{type(exc).__name__}: {msg}"
+
+
+def _failed_row(run: dict, message: str, wall_s: float = float("nan")) -> dict:
+    row = {k: v for k, v in run.items() if k != "record_spec"}
+    row.update(status=Status.FAILED.value, message=message, wall_s=wall_s)
+    row.update({k: None for k in PEAK_KEYS})
+    return row
+
+
+def _run_one(run: dict, motion) -> dict:
+    """One run on an already loaded motion; never raises (a failure becomes a failed row)."""
+    from .cli import run_engine
+    from .scenario import Structure
+
+    t0 = time.perf_counter()
+    try:
+        structure = Structure(T0=run["T0"], alpha=run["alpha"], beta=run["beta"],
+                              **{n: run[n] for n in _STRUCTURE_PARAMS})
+        result = run_engine(run["engine"], run["case"], structure, motion, ub0=run["ub0"],
+                            output_dt=run["output_dt"])
+    except Exception as exc:  # noqa: BLE001 - any failure is recorded for this run
+        return _failed_row(run, _one_line(exc), time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    if not result.success:
+        return _failed_row(run, " ".join(str(result.message).split()) or "failed", wall)
+    peaks = {k: result.peaks.get(k) for k in PEAK_KEYS}
+    bad = [k for k, v in peaks.items() if v is None or not math.isfinite(float(v))]
+    if bad:
+        return _failed_row(run, f"non-finite peak(s) {', '.join(bad)}", wall)
+    row = {k: v for k, v in run.items() if k != "record_spec"}
+    row.update(status=Status.SUCCESS.value, message=" ".join(str(result.message).split()),
+               wall_s=wall, **{k: float(v) for k, v in peaks.items()})
+    return row
+
+
+def _run_task(runs: list[dict], motion) -> list[dict]:
+    """A Dask task: the runs of one batch, sharing one ground motion. Returns their rows."""
+    return [_run_one(run, motion) for run in runs]
+
+
+def _worker_version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+# --------------------------------------------------------------------------------------------
+# The journal and the table
+# --------------------------------------------------------------------------------------------
+
+
+def read_journal(path: str | os.PathLike, *, repair: bool = False) -> dict[str, dict]:
+    """Rows of a sweep journal, by key; a later line for a key replaces an earlier one.
+
+    A last line without its newline (a sweep killed while writing it) is ignored, and with
+    ``repair`` cut off the file so that appending goes on from a whole line. Other lines that do
+    not parse are skipped.
+    """
+    path = Path(path)
+    if not path.exists():
+        return {}
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1  # whole lines end here
+    if repair and end < len(data):
+        with open(path, "r+b") as fh:
+            fh.truncate(end)
+            fh.flush()
+            os.fsync(fh.fileno())
+    rows = {}
+    for line in data[:end].splitlines():
+        try:
+            row = json.loads(line)
+        except (ValueError, UnicodeDecodeError):
+            continue
+        if isinstance(row, dict) and isinstance(row.get("key"), str):
+            rows[row["key"]] = row
+    return rows
+
+
+class _Journal:
+    """Append-only rows.jsonl: each row written, flushed and fsynced."""
+
+    def __init__(self, path: Path):
+        self._fh = open(path, "a", encoding="utf-8")
+
+    def append(self, rows: list[dict]) -> None:
+        text = "".join(json.dumps({**row, "v": _JOURNAL_VERSION}, allow_nan=True) + "\n"
+                       for row in rows)
+        self._fh.write(text)
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+def _csv_cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)  # shortest text that round-trips
+    return str(v)
+
+
+def _table_text(columns: list[str], runs: list[dict], rows: dict[str, dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for run in runs:
+        row = rows.get(run["key"])
+        if row is not None:
+            w.writerow([_csv_cell(row.get(c)) for c in columns])
+    return buf.getvalue()
+
+
+# --------------------------------------------------------------------------------------------
+# The output folder
+# --------------------------------------------------------------------------------------------
+
+
+def _prepare_dir(spec: SweepSpec, out: Path, *, overwrite: bool) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    ident = spec.identity()
+    meta_path = out / _SPEC_JSON
+    if meta_path.exists() or (out / _JOURNAL).exists():
+        try:
+            old = json.loads(meta_path.read_text())["spec"]
+        except (OSError, ValueError, KeyError, TypeError):
+            old = None
+        if old != ident:
+            if not overwrite:
+                what = ("a sweep with a different spec" if old is not None
+                        else "a sweep journal without a readable sweep.json")
+                diff = ""
+                if isinstance(old, dict):
+                    keys = sorted(k for k in {*old, *ident} if old.get(k) != ident.get(k))
+                    if "params" in keys and isinstance(old.get("params"), dict):
+                        keys.remove("params")
+                        keys += sorted(k for k in {*old["params"], *ident["params"]}
+                                       if old["params"].get(k) != ident["params"].get(k))
+                    diff = f" (differs in: {', '.join(keys)})"
+                raise SweepError(f"--out {out}: holds {what}{diff}; use another --out, or "
+                                 f"--overwrite to discard its results")
+            for name in (_JOURNAL, _RESULTS):
+                (out / name).unlink(missing_ok=True)
+            plots = out / "plots"
+            if plots.is_dir():
+                for f in plots.glob("*.png"):
+                    f.unlink()
+    from . import __version__
+
+    atomic_write_text(meta_path, json.dumps({"spec": ident, "fps_mj_version": __version__},
+                                            indent=2) + "\n")
+    atomic_write_text(out / _SPEC_COPY, spec.text)
+
+
+class _DirLock:
+    """An exclusive lock on the output folder, so that two sweeps never share a journal."""
+
+    def __init__(self, out: Path):
+        self._fh = open(out / _LOCK, "w")
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - Windows: no lock
+            return
+        try:
+            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.close()
+            raise SweepError(f"--out {out}: another fps-mj sweep is writing to it") from None
+
+    def release(self) -> None:
+        self._fh.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Running
+# --------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepProgress:
+    """Where a running sweep stands (passed to the ``progress`` callback).
+
+    Attributes
+    ----------
+    total : int
+        Runs in the sweep.
+    done : int
+        Runs finished, including those reused from the journal.
+    failed : int
+        Finished runs that failed.
+    reused : int
+        Runs taken from an earlier, interrupted sweep.
+    elapsed_s : float
+        Wall time since the sweep started [s].
+    eta_s : float or None
+        Estimated time left [s], from the rate of this session's runs; None before the first.
+    workers : int
+        Worker processes (threads) running the tasks.
+    """
+
+    total: int
+    done: int
+    failed: int
+    reused: int
+    elapsed_s: float
+    eta_s: float | None
+    workers: int
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepReport:
+    """Outcome of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    out_dir : Path
+    total, computed, reused, failed : int
+        Runs in the sweep, computed now, taken from the journal, and failed (in the table).
+    wall_s : float
+        Wall time of the whole call [s], cluster start included.
+    compute_s : float
+        Wall time from the first task submitted to the last row journaled [s].
+    workers : int
+    plots : list of Path
+    """
+
+    out_dir: Path
+    total: int
+    computed: int
+    reused: int
+    failed: int
+    wall_s: float
+    compute_s: float
+    workers: int
+    plots: list
+
+
+def _batches(todo: list[dict], nworkers: int, batch: int | None) -> list[list[dict]]:
+    """Split the runs into tasks: runs sharing a motion, engine, case and structure parameters
+    (all but T0, alpha, beta) go together, in batches of about equal cost."""
+    groups: dict[tuple, list[dict]] = {}
+    for run in todo:
+        g = (_motion_key(run), run["engine"], run["case"],
+             *(run[n] for n in (*_STRUCTURE_PARAMS, "ub0", "output_dt")))
+        groups.setdefault(g, []).append(run)
+    tasks = []
+    for runs in groups.values():
+        cap = batch or max(1, min(_MAX_BATCH.get(runs[0]["engine"], 1),
+                                  math.ceil(len(todo) / (3 * max(nworkers, 1)))))
+        n = math.ceil(len(runs) / cap)
+        # stride, so that each task mixes short and long periods (short T0 is slower)
+        tasks.extend(runs[i::n] for i in range(n))
+    # the costliest tasks first (MuJoCo before reference), so that none is left alone at the end
+    tasks.sort(key=lambda t: (t[0]["engine"] != "mujoco", -len(t)))
+    return tasks
+
+
+def _open_client(workers: int | None, scheduler: str | None, processes: bool):
+    """A Dask client and the objects to close after it (the LocalCluster, if we started one)."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"--scheduler {scheduler}: cannot connect ({_one_line(exc)})") \
+                from None
+        try:
+            client.wait_for_workers(1, timeout=60)
+        except TimeoutError:
+            client.close()
+            raise SweepError(f"--scheduler {scheduler}: no worker joined within 60 s") from None
+        return client, None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    try:
+        client = Client(cluster)
+    except BaseException:
+        cluster.close()
+        raise
+    return client, cluster
+
+
+def _check_workers(client, scheduler: str | None) -> int:
+    """Worker threads on the cluster; every worker must run this fps-mj version."""
+    from . import __version__
+
+    where = f"--scheduler {scheduler}" if scheduler else "the local cluster"
+    try:
+        versions = client.run(_worker_version)
+    except Exception as exc:  # noqa: BLE001 - a worker without fps-mj fails to unpickle
+        raise SweepError(f"{where}: a worker cannot run fps-mj ({_one_line(exc)}); install "
+                         f"fps-mj {__version__} on every worker") from None
+    wrong = {w: v for w, v in versions.items() if v != __version__}
+    if wrong:
+        w, v = next(iter(wrong.items()))
+        raise SweepError(f"{where}: worker {w} runs fps-mj {v}, this client {__version__}; "
+                         f"install the same version everywhere")
+    info = client.scheduler_info(n_workers=-1) if _takes_n_workers(client) \
+        else client.scheduler_info()
+    return sum(w.get("nthreads", 1) for w in info["workers"].values()) or 1
+
+
+def _takes_n_workers(client) -> bool:
+    import inspect
+
+    return "n_workers" in inspect.signature(client.scheduler_info).parameters
+
+
+def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | None = None,
+              scheduler: str | None = None, overwrite: bool = False, batch: int | None = None,
+              plots: bool = True, processes: bool = True,
+              progress: Callable[[SweepProgress], None] | None = None) -> SweepReport:
+    """Run (or resume) a sweep into ``out_dir``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    out_dir : path
+        Output folder (created). If it holds this sweep, only missing or failed runs are
+        computed; if it holds another, :class:`SweepError` unless ``overwrite``.
+    workers : int, optional
+        Worker processes of the local cluster (default: every core). Ignored with ``scheduler``.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``) to use instead of a local
+        cluster. Every worker needs the same fps-mj version installed.
+    overwrite : bool
+        Discard the results of a different sweep found in ``out_dir``.
+    batch : int, optional
+        Most runs in one task (default: automatic, up to 20 reference runs or 2 MuJoCo runs).
+    plots : bool
+        Write the figures of :mod:`fps_mj.sweep_plots` into ``out_dir/plots``.
+    processes : bool
+        Local cluster of processes (default) or of threads in this process.
+    progress : callable, optional
+        Called with a :class:`SweepProgress` after each finished task (and once at the start).
+
+    Returns
+    -------
+    SweepReport
+    """
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise SweepError(f"--workers must be a whole number >= 1, got {workers!r}")
+    if batch is not None and (not isinstance(batch, int) or batch < 1):
+        raise SweepError(f"--batch must be a whole number >= 1, got {batch!r}")
+    wall0 = time.perf_counter()
+    out = Path(out_dir)
+    runs = expand_runs(spec)
+    columns = results_columns(spec)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = _DirLock(out)
+    try:
+        _prepare_dir(spec, out, overwrite=overwrite)
+        rows = read_journal(out / _JOURNAL, repair=True)
+        todo = [r for r in runs if rows.get(r["key"], {}).get("status") != Status.SUCCESS.value]
+        reused = len(runs) - len(todo)
+        atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
+        computed, compute_s, nworkers = 0, 0.0, 0
+        if todo:
+            computed, compute_s, nworkers = _compute(
+                todo, rows, out, columns, runs, workers=workers, scheduler=scheduler,
+                batch=batch, processes=processes, progress=progress, reused=reused,
+                wall0=wall0)
+        atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
+        keys = {r["key"] for r in runs}
+        failed = sum(1 for k, r in rows.items()
+                     if k in keys and r.get("status") != Status.SUCCESS.value)
+        made = []
+        if plots:
+            from . import sweep_plots
+
+            made = sweep_plots.make_plots([rows[r["key"]] for r in runs if r["key"] in rows],
+                                          out / "plots")
+    finally:
+        lock.release()
+    return SweepReport(out_dir=out, total=len(runs), computed=computed, reused=reused,
+                       failed=failed, wall_s=time.perf_counter() - wall0, compute_s=compute_s,
+                       workers=nworkers, plots=made)
+
+
+def _compute(todo, rows, out, columns, runs, *, workers, scheduler, batch, processes, progress,
+             reused, wall0):
+    from distributed import as_completed
+
+    # Each ground motion is loaded once, here; a bad record fails its runs without a task.
+    motions: dict[tuple, object] = {}
+    errors: dict[tuple, str] = {}
+    journal = _Journal(out / _JOURNAL)
+    failed_now = []
+    try:
+        for run in todo:
+            mk = _motion_key(run)
+            if mk in motions or mk in errors:
+                continue
+            try:
+                motions[mk] = _load_motion(run)
+            except Exception as exc:  # noqa: BLE001 - recorded for the runs of this record
+                errors[mk] = _one_line(exc)
+        for run in todo:
+            if _motion_key(run) in errors:
+                failed_now.append(_failed_row(run, errors[_motion_key(run)]))
+        if failed_now:
+            journal.append(failed_now)
+            rows.update({r["key"]: r for r in failed_now})
+        todo = [r for r in todo if _motion_key(r) not in errors]
+
+        done = reused + len(failed_now)
+        failed = sum(1 for r in runs if rows.get(r["key"], {}).get("status")
+                     == Status.FAILED.value)
+        total = len(runs)
+        if not todo:
+            return len(failed_now), 0.0, 0
+        client, cluster = _open_client(workers, scheduler, processes)
+        try:
+            nworkers = _check_workers(client, scheduler)
+            tasks = _batches(todo, nworkers, batch)
+            if progress:
+                progress(SweepProgress(total, done, failed, reused,
+                                       time.perf_counter() - wall0, None, nworkers))
+            t_start = time.perf_counter()
+            remote = {mk: client.scatter(m) for mk, m in motions.items()}
+            futures = {}
+            for task in tasks:
+                fut = client.submit(_run_task, task, remote[_motion_key(task[0])], pure=False)
+                futures[fut] = task
+            computed_runs = 0
+            last_csv = time.perf_counter()
+            for fut in as_completed(futures):
+                task = futures.pop(fut)
+                try:
+                    new = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker fails its task's runs
+                    new = [_failed_row(r, f"task failed on the cluster: {_one_line(exc)}")
+                           for r in task]
+                journal.append(new)
+                rows.update({r["key"]: r for r in new})
+                done += len(new)
+                computed_runs += len(new)
+                failed += sum(1 for r in new if r["status"] != Status.SUCCESS.value)
+                now = time.perf_counter()
+                if now - last_csv > 2.0:
+                    atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
+                    last_csv = now
+                if progress:
+                    rate = computed_runs / max(now - t_start, 1e-9)
+                    left = total - done
+                    progress(SweepProgress(total, done, failed, reused, now - wall0,
+                                           left / rate if rate > 0 else None, nworkers))
+            compute_s = time.perf_counter() - t_start
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        return computed_runs + len(failed_now), compute_s, nworkers
+    finally:
+        journal.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+
+_FLAG_KEYS = {  # flag dest -> spec key
+    "T0": "T0", "alpha": "alpha", "beta": "beta", "xi": "xi", "mu": "mu", "R": "R", "e": "e",
+    "kv": "kv", "m_s": "m_s", "scale": "scale", "duration": "duration", "ub0": "ub0",
+    "output_dt": "output_dt", "pulse_amp": "pulse_amp", "pulse_period": "pulse_period",
+}
+
+
+def _split(text: str) -> list[str]:
+    return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def _numbers(text: str) -> list:
+    """Comma-separated numbers and ranges from a flag: numbers as floats, ranges as text."""
+    out = []
+    for s in _split(text):
+        try:
+            out.append(float(s))
+        except ValueError:
+            out.append(s)  # a range start:stop:num, or a bad value that the spec check names
+    return out
+
+
+def _overrides_from_args(args: argparse.Namespace) -> dict:
+    data: dict = {}
+    records = []
+    if args.records:
+        records += _split(args.records)
+    if args.record:
+        records += list(args.record)
+    if records:
+        data["records"] = records
+    if args.components:
+        data["components"] = _split(args.components)
+    for dest, key in _FLAG_KEYS.items():
+        v = getattr(args, dest)
+        if v is not None:
+            data[key] = _numbers(v)
+    if args.pulse_axis:
+        data["pulse_axis"] = _split(args.pulse_axis)
+    if args.cases or args.engines:
+        engines = _split(args.engines) if args.engines else ["reference"]
+        cases = _split(args.cases) if args.cases else ["IV"]
+        data["runs"] = []
+        for engine in engines:
+            if engine == "mujoco":
+                data["runs"].append({"engine": "mujoco"})
+            else:
+                data["runs"] += [{"engine": engine, "case": c} for c in cases]
+    return data
+
+
+def _format_s(s: float | None) -> str:
+    if s is None or not math.isfinite(s):
+        return "?"
+    s = int(round(s))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else \
+        f"{s // 60}m{s % 60:02d}s" if s >= 60 else f"{s}s"
+
+
+def _stderr_progress():
+    tty = sys.stderr.isatty()
+    last = [0.0]
+
+    def show(p: SweepProgress) -> None:
+        now = time.perf_counter()
+        final = p.done >= p.total
+        if not tty and not final and now - last[0] < 5.0 and p.eta_s is not None:
+            return  # a log file gets a line every 5 s at most
+        last[0] = now
+        pct = 100.0 * p.done / max(p.total, 1)
+        line = (f"sweep: {p.done}/{p.total} runs ({pct:.0f} %), {p.failed} failed, "
+                f"{p.workers} workers, {_format_s(p.elapsed_s)} elapsed, "
+                f"~{_format_s(p.eta_s)} left")
+        if tty:
+            print("\r" + line + "\033[K", end="\n" if final else "", file=sys.stderr,
+                  flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    # SweepError is a ValueError: fps_mj.cli.main prints it as a one-line error, exit 2
+    overrides = _overrides_from_args(args)
+    try:
+        if args.spec:
+            spec = load_spec(args.spec, overrides=overrides)
+        else:
+            if "records" not in overrides:
+                raise SweepError("give a SPEC.toml, or declare the sweep with flags "
+                                 "(at least --records)")
+            spec = spec_from_dict(overrides, base_dir=Path.cwd())
+        report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                           overwrite=args.overwrite, batch=args.batch, plots=args.plots,
+                           progress=_stderr_progress())
+    except KeyboardInterrupt:
+        print(f"\nfps-mj sweep: interrupted; finished runs are kept in {args.out}/{_JOURNAL}: "
+              f"rerun the same command to resume", file=sys.stderr)
+        return 130
+    print(f"{report.total} runs: {report.computed} computed, {report.reused} reused, "
+          f"{report.failed} failed; {report.wall_s:.1f} s -> {Path(args.out) / _RESULTS}"
+          + (f" and {len(report.plots)} plots" if report.plots else ""))
+    if report.failed:
+        print(f"fps-mj sweep: {report.failed} of {report.total} runs failed (status and message "
+              f"in {Path(args.out) / _RESULTS}); rerun to retry them", file=sys.stderr)
+        return 1
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the ``sweep`` subcommand to the ``fps-mj`` parser."""
+    p = subparsers.add_parser(
+        "sweep", help="run a parameter sweep (records x periods x cases) in parallel",
+        description="Run a sweep declared in SPEC.toml and/or with flags. Lists are "
+                    "comma-separated; numbers may be ranges start:stop:num (e.g. --T0 0.1:3:20). "
+                    "Flags replace the keys of SPEC.toml. Rerunning the same command resumes.")
+    p.add_argument("spec", nargs="?", help="sweep spec (TOML); optional if flags declare it")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local cluster (default: every core)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--batch", type=int, default=None, help="most runs in one task (default auto)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="discard the results of a different sweep found in --out")
+    p.add_argument("--plots", dest="plots", action="store_true", default=True,
+                   help="write figures into OUT/plots (default)")
+    p.add_argument("--no-plots", dest="plots", action="store_false", help="no figures")
+    g = p.add_argument_group("sweep declared with flags")
+    g.add_argument("--records", default=None,
+                   help="comma-separated built-in names, files or folders")
+    g.add_argument("--record", action="append", default=None,
+                   help="one record, e.g. X.AT2,Y.AT2,Z.AT2 (repeatable)")
+    g.add_argument("--components", default=None, help="variants, e.g. x,xy,xyz")
+    g.add_argument("--cases", default=None, help="reference cases, e.g. I,IV (default IV)")
+    g.add_argument("--engines", default=None, help="reference,mujoco (default reference)")
+    for dest, key in _FLAG_KEYS.items():
+        if dest in ("T0", "alpha", "beta"):
+            unit = {"T0": "[s] fixed-base period", "alpha": "[-] mass ratio m_b/m_s",
+                    "beta": "[-] vertical/lateral frequency ratio"}[dest]
+        else:
+            unit = PARAMS[key][1]
+        g.add_argument(f"--{dest.replace('_', '-')}", dest=dest, default=None,
+                       help=f"{unit}: value(s) or start:stop:num")
+    g.add_argument("--pulse-axis", default=None, help="axis/axes of the 'pulse' record")
+    p.set_defaults(func=_cmd_sweep)
