@@ -3,7 +3,8 @@
 The loop is compiled with numba. It
 
 - takes adaptive Dormand-Prince 5(4) steps (Hairer, Norsett & Wanner, *Solving ODEs I*, II.4;
-  the same pair as ``scipy.integrate.RK45``) with the usual mixed absolute/relative error norm,
+  the same pair as ``scipy.integrate.RK45``) with the usual mixed absolute/relative error norm
+  (the slip direction's error weighted by the speed, i.e. as the velocity error it causes),
   never stepping across a sample of the ground-motion record (the input is piecewise linear, so
   each step sees a smooth right-hand side);
 - locates the phase changes as events (paper eqs. 11-12; PHYSICS.md §1, §3): a root of the
@@ -243,7 +244,15 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             if not math.isfinite(ynew[i]):
                 finite = False
             sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            en += (err[i] / sc) ** 2
+            e_i = err[i]
+            if i == Y_V2 and phase == SLIP:
+                # the slip direction is measured by the velocity error it makes, s * d(phi),
+                # against the speed's tolerance: near a stop the direction turns ever faster
+                # (phi' ~ 1/s) while it matters ever less
+                s_hi = max(abs(y[Y_V1]), abs(ynew[Y_V1]))
+                e_i = err[i] * s_hi
+                sc = atol[Y_V1] + rtol * s_hi
+            en += (e_i / sc) ** 2
         en = math.sqrt(en / NY)
         if not finite or not math.isfinite(en):
             counters[1] += 1

@@ -32,9 +32,7 @@ class ReferenceSettings:
     rtol : float
         Relative tolerance of the Dormand-Prince error control [-]. The default 1e-8 is
         converged: tightening it 10x changes the peaks by far less than 0.1 %
-        (tests/test_reference_consistency.py). Below about 1e-9 the explicit integrator may
-        hit its step floor where a 2-D stop swings the slip direction on its unstable side
-        (velocity against the drive); the run then fails with that message.
+        (tests/test_reference_consistency.py).
     h_max : float
         Largest step [s]. Steps never cross a record sample either.
     max_steps : int

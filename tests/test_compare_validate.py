@@ -84,3 +84,20 @@ def test_fixed_suite_has_the_issue_tolerances():
     # issue 4, point 3: never widened
     assert tol == {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05,
                    "uplift_time": 0.10, "impact_N": 0.15}
+
+
+def test_paper_case_errors_table():
+    import reference_solver as rs
+    from fps_mj import ground_motion as gm
+    from fps_mj import paper
+
+    res = paper.case_errors(["corralitos"], (0.5,))
+    # the error is (peak_case - peak_IV) / peak_IV, recomputed here from direct runs
+    m = gm.load_record("corralitos")
+    s = Structure(T0=0.5)
+    r4 = rs.simulate(s, m, case="IV")
+    r1 = rs.simulate(s, m, case="I")
+    e = (r1.peaks["ub_max_m"] - r4.peaks["ub_max_m"]) / r4.peaks["ub_max_m"]
+    assert res["errors"]["I"]["deformation"][0, 0] == pytest.approx(e, rel=1e-12)
+    text = paper.format_markdown(res)
+    assert "| I | deformation | all T0 |" in text and "Fig. 8" in text

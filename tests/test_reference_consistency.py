@@ -99,10 +99,8 @@ def test_2d_stop_with_turning_direction_converges(case):
     s = Structure()
     base = rs.ReferenceSettings()
     runs = []
-    # rtol below 1e-9 is out of reach of the explicit integrator where a 2-D stop swings the
-    # direction on its unstable side (it fails cleanly with a step-floor error)
     for rtol, s_slave in [(1e-6, 1e-5), (1e-7, 1e-6), (1e-8, 1e-6), (1e-9, 1e-7),
-                          (1e-9, 1e-8)]:
+                          (1e-11, 1e-9)]:
         r = rs.simulate(s, m, case=case,
                         settings=dataclasses.replace(base, rtol=rtol, slip_direction_speed=s_slave))
         assert r.success, r.message
