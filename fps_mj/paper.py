@@ -121,6 +121,8 @@ def format_markdown(res: dict, *, components: str = "xyz") -> str:
     for c in CASES:
         for p in PEAKS:
             for bname, mask in bands.items():
+                if not mask.any():
+                    continue
                 st = _band_stats(res["errors"][c][p], mask)
                 paper = PAPER[c][p] if bname == "all T0" else ""
                 lines.append(
