@@ -146,49 +146,40 @@ def _figures(mj: SimulationResult, ref: SimulationResult, structure: Structure,
     plt.close(fig)
     figs.append(("time_histories.png", "Isolator displacement, base shear and normal force."))
 
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    ax.plot(ref.f_mu[:, 0] / W, ref.f_mu[:, 1] / W, **sty_ref)
-    ax.plot(mj.f_mu[:, 0] / W, mj.f_mu[:, 1] / W, **sty_mj)
-    th = np.linspace(0, 2 * np.pi, 200)
-    ax.plot(structure.mu * np.cos(th), structure.mu * np.sin(th), color="tab:blue", lw=0.8,
-            ls=":", label="mu W (N = W)")
-    ax.set_xlabel("f_mu,x / W [-]")
-    ax.set_ylabel("f_mu,y / W [-]")
-    ax.set_aspect("equal")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title("Friction-force interaction (cf. Fig. 5)")
-    fig.tight_layout()
-    fig.savefig(out / "friction_interaction.png", dpi=110)
-    plt.close(fig)
-    figs.append(("friction_interaction.png", "Friction force in plan, normalised by W."))
+    def overlay(name, caption, title, xy, xlabel, ylabel, *, equal, extra=None):
+        """One plane plot of both engines; xy(result) gives its (x, y) arrays."""
+        fig, ax = plt.subplots(figsize=(5.5, 5.5) if equal else (6.5, 5))
+        ax.plot(*xy(ref), **sty_ref)
+        ax.plot(*xy(mj), **sty_mj)
+        if extra:
+            extra(ax)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        if equal:
+            ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.set_title(title)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        figs.append((name, caption))
 
-    fig, ax = plt.subplots(figsize=(6.5, 5))
-    ax.plot(ref.ub[:, 0], ref.f[:, 0] / W, **sty_ref)
-    ax.plot(mj.ub[:, 0], mj.f[:, 0] / W, **sty_mj)
-    ax.set_xlabel("ub_x [m]")
-    ax.set_ylabel("f_x / W [-]")
-    ax.legend(loc="upper left")
-    ax.grid(alpha=0.3)
-    ax.set_title("Force-deformation loops")
-    fig.tight_layout()
-    fig.savefig(out / "force_deformation.png", dpi=110)
-    plt.close(fig)
-    figs.append(("force_deformation.png", "Isolator force against displacement along x."))
+    def friction_circle(ax):
+        th = np.linspace(0, 2 * np.pi, 200)
+        ax.plot(structure.mu * np.cos(th), structure.mu * np.sin(th), color="tab:blue",
+                lw=0.8, ls=":", label="mu W (N = W)")
 
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    ax.plot(ref.ub[:, 0], ref.ub[:, 1], **sty_ref)
-    ax.plot(mj.ub[:, 0], mj.ub[:, 1], **sty_mj)
-    ax.set_xlabel("ub_x [m]")
-    ax.set_ylabel("ub_y [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(loc="upper right")
-    ax.grid(alpha=0.3)
-    ax.set_title("Isolator orbit (cf. Fig. 10)")
-    fig.tight_layout()
-    fig.savefig(out / "orbit.png", dpi=110)
-    plt.close(fig)
-    figs.append(("orbit.png", "Bidirectional orbit of the isolator in plan."))
+    overlay("friction_interaction.png", "Friction force in plan, normalised by W.",
+            "Friction-force interaction (cf. Fig. 5)",
+            lambda r: (r.f_mu[:, 0] / W, r.f_mu[:, 1] / W), "f_mu,x / W [-]",
+            "f_mu,y / W [-]", equal=True, extra=friction_circle)
+    overlay("force_deformation.png", "Isolator force against displacement along x.",
+            "Force-deformation loops", lambda r: (r.ub[:, 0], r.f[:, 0] / W), "ub_x [m]",
+            "f_x / W [-]", equal=False)
+    overlay("orbit.png", "Bidirectional orbit of the isolator in plan.",
+            "Isolator orbit (cf. Fig. 10)", lambda r: (r.ub[:, 0], r.ub[:, 1]), "ub_x [m]",
+            "ub_y [m]", equal=True)
     return figs
 
 
