@@ -1,13 +1,18 @@
 """Cost of logging a run to rerun: ``fps-mj simulate`` with and without ``--rrd``.
 
 Issue 5 asks that logging a 40 s run at the output rate adds less than 20 % to the run's wall
-time. Two measurements, both as ratios against a baseline measured in the same session:
+time. Measured as ratios against a baseline measured in the same session:
 
 1. end to end: the wall time of the ``fps-mj simulate`` command (a fresh process: imports, the
    solve, writing timeseries.csv and summary.json) with ``--rrd FILE.rrd`` over the same command
-   without it. Repeats alternate between the two so that drifting machine load hits both alike;
-   the median of each is reported.
-2. in process, imports excluded: the time of ``viz.recording.save_single`` over the time of
+   without it. Repeats alternate between the variants so that drifting machine load hits all
+   alike; the median of each is reported, and the ratio of the best (minimum) of each, which is
+   less sensitive to other load on a shared machine. A third variant calls ``viz.preload()``
+   first: the proposed change to cli.py (start importing rerun on a thread before the solve
+   when --rrd is given).
+2. the fixed part: importing rerun (and pandas, which pyarrow imports on its first conversion)
+   in a fresh process, over importing the project alone.
+3. in process, imports excluded: the time of ``viz.recording.save_single`` over the time of
    the solve (``run_engine``) in one warm process.
 
 Usage::
@@ -28,8 +33,15 @@ import time
 from pathlib import Path
 
 
-def _simulate_cmd(args, out: Path, rrd: Path | None) -> list[str]:
-    cmd = [sys.executable, "-m", "fps_mj.cli", "simulate", "--engine", args.engine,
+#: ``fps-mj`` with ``viz.preload()`` called first: what cli.py's simulate would do with the
+#: proposed change (start importing rerun on a thread before the solve when --rrd is given).
+_PRELOAD = ("import sys, viz; viz.preload(); from fps_mj.cli import main; "
+            "sys.exit(main(sys.argv[1:]))")
+
+
+def _simulate_cmd(args, out: Path, rrd: Path | None, *, preload: bool = False) -> list[str]:
+    launcher = ["-c", _PRELOAD] if preload else ["-m", "fps_mj.cli"]
+    cmd = [sys.executable, *launcher, "simulate", "--engine", args.engine,
            "--record", args.record, "--duration", str(args.duration),
            "--output-dt", str(args.output_dt), "--out", str(out)]
     if args.case:
@@ -40,19 +52,39 @@ def _simulate_cmd(args, out: Path, rrd: Path | None) -> list[str]:
 
 
 def end_to_end(args, tmp: Path) -> dict:
-    walls: dict[str, list[float]] = {"plain": [], "rrd": []}
+    kinds = ("plain", "rrd", "rrd_preload")
+    walls: dict[str, list[float]] = {k: [] for k in kinds}
     rrd = tmp / "run.rrd"
     subprocess.run(_simulate_cmd(args, tmp / "warm", rrd), check=True, capture_output=True)
     for k in range(args.repeats):
-        for kind in ("plain", "rrd") if k % 2 == 0 else ("rrd", "plain"):
-            cmd = _simulate_cmd(args, tmp / f"{kind}{k}", rrd if kind == "rrd" else None)
+        for kind in kinds if k % 2 == 0 else kinds[::-1]:
+            cmd = _simulate_cmd(args, tmp / f"{kind}{k}", None if kind == "plain" else rrd,
+                                preload=kind == "rrd_preload")
             t0 = time.perf_counter()
             subprocess.run(cmd, check=True, capture_output=True)
             walls[kind].append(time.perf_counter() - t0)
-    plain, with_rrd = statistics.median(walls["plain"]), statistics.median(walls["rrd"])
-    return {"plain_s": plain, "rrd_s": with_rrd, "ratio": with_rrd / plain,
-            "plain_all_s": walls["plain"], "rrd_all_s": walls["rrd"],
-            "rrd_bytes": rrd.stat().st_size}
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    best = {k: min(v) for k, v in walls.items()}
+    return {"plain_s": med["plain"], "rrd_s": med["rrd"], "rrd_preload_s": med["rrd_preload"],
+            "ratio": med["rrd"] / med["plain"], "ratio_of_best": best["rrd"] / best["plain"],
+            "ratio_preload": med["rrd_preload"] / med["plain"],
+            "ratio_preload_of_best": best["rrd_preload"] / best["plain"],
+            **{f"{k}_all_s": v for k, v in walls.items()}, "rrd_bytes": rrd.stat().st_size}
+
+
+def import_cost(args) -> dict:
+    """Wall time of a fresh process that imports the project, against one that also imports
+    rerun and pandas (pyarrow imports pandas on its first numpy conversion, so every rerun
+    logging call pays for it once): the fixed part of the --rrd cost."""
+    base = [sys.executable, "-c", "import fps_mj.cli, fps_mj.results"]
+    full = [sys.executable, "-c", "import fps_mj.cli, fps_mj.results, viz.recording, pandas"]
+    walls: dict[str, list[float]] = {"base": [], "full": []}
+    for _ in range(args.repeats):
+        for kind, cmd in (("base", base), ("full", full)):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True)
+            walls[kind].append(time.perf_counter() - t0)
+    return {"extra_s": statistics.median(walls["full"]) - statistics.median(walls["base"])}
 
 
 def in_process(args, tmp: Path) -> dict:
@@ -97,13 +129,18 @@ def main(argv=None) -> int:
         tmp = Path(d)
         e2e = end_to_end(args, tmp)
         inp = in_process(args, tmp)
+        imp = import_cost(args)
     report = {"engine": args.engine, "record": args.record, "duration_s": args.duration,
               "output_dt_s": args.output_dt, "repeats": args.repeats,
-              "end_to_end": e2e, "in_process": inp}
+              "end_to_end": e2e, "in_process": inp, "imports": imp}
     print(f"{args.engine}, {args.record}, {args.duration:g} s at {args.output_dt:g} s "
           f"({inp['samples']} samples, status {inp['status']}), median of {args.repeats}:")
     print(f"  end to end: simulate {e2e['plain_s']:.3f} s, with --rrd {e2e['rrd_s']:.3f} s, "
-          f"ratio {e2e['ratio']:.3f} (.rrd {e2e['rrd_bytes'] / 1e6:.1f} MB)")
+          f"ratio {e2e['ratio']:.3f} (best of each: {e2e['ratio_of_best']:.3f}; "
+          f".rrd {e2e['rrd_bytes'] / 1e6:.1f} MB)")
+    print(f"  of which importing rerun (+ pandas, via pyarrow): {imp['extra_s']:.3f} s")
+    print(f"  with viz.preload() before the solve: {e2e['rrd_preload_s']:.3f} s, ratio "
+          f"{e2e['ratio_preload']:.3f} (best of each: {e2e['ratio_preload_of_best']:.3f})")
     print(f"  in process: solve {inp['solve_s']:.3f} s, save_single {inp['log_s']:.3f} s, "
           f"ratio {inp['ratio']:.3f}")
     if args.json:
