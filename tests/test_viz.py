@@ -411,10 +411,15 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
         _, ubh_y = scalars(data, f"/{engine}/plots/ub/y")
         _, n_over_w = scalars(data, f"/{engine}/plots/N_over_W")
         if name == "free":
-            # Ends stuck (phase 0) within mu R of the centre (PHYSICS.md §7: stops once
-            # |x| <= mu R), after sliding.
-            assert ph[-1] == Phase.STICK and np.any(ph == Phase.SLIP)
-            assert abs(ubx[-1]) <= s.mu * s.R
+            # Slides, then ends within mu R of the centre (PHYSICS.md §7: stops once
+            # |x| <= mu R).
+            assert np.any(ph == Phase.SLIP)
+            assert math.hypot(ubx[-1], ubh_y[-1]) <= s.mu * s.R
+            if engine == "reference":
+                # ... and sticks there for good. Not asserted for MuJoCo: its soft contact
+                # creeps after the stop (PHYSICS.md §4; about 0.3 mm/s in this demo), which
+                # its phase reports as slip; the README says so.
+                assert ph[-1] == Phase.STICK
         elif name == "stick-slip":
             # Sticks first, then breaks away, and sticks again at least once.
             assert ph[0] == Phase.STICK

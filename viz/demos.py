@@ -75,7 +75,8 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
             "lasts about pi sqrt(R/g) = 1.0 s whatever the amplitude, and friction takes about "
             "2 mu R = 0.04 m off each swing (a straight-line decay, not the exponential of "
             "viscous damping); the slider stops for an instant at each reversal (phase 0) and "
-            "sticks for good once it is back within mu R = 0.02 m of the centre."
+            "sticks for good once it is back within mu R = 0.02 m of the centre (MuJoCo's "
+            "soft contact lets it creep slowly there, a fraction of a mm/s, shown as slip)."
         ),
         structure=dict(mu=0.02),
         record="free", record_options=dict(duration=8.0), ub0=0.2,
