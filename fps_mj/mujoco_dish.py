@@ -25,7 +25,8 @@ import mujoco
 import numpy as np
 
 __all__ = [
-    "cap_facets", "add_facet_dish", "add_hfield_dish", "lentil_vertices", "prism_vertices",
+    "cap_facets", "add_facet_dish", "add_hfield_dish", "add_tangent_dish", "lentil_vertices",
+    "prism_vertices", "tangent_pose",
 ]
 
 
@@ -183,6 +184,96 @@ def add_hfield_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radiu
     geom.type = mujoco.mjtGeom.mjGEOM_HFIELD
     geom.hfieldname = name
     geom.pos = [0.0, 0.0, z0]
+
+
+def tangent_pose(pivot: np.ndarray, *, radius: float, zc: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pose of the dish's tangent plane at the surface point nearest a pivot.
+
+    The point is where the ray from the centre of curvature ``C0 = (0, 0, zc)`` through the
+    pivot meets the sphere of ``radius``; the plane's normal (its local z) points back towards
+    C0. A sphere slider of radius ``r_s`` whose centre is the pivot then has the signed distance
+    ``radius - r_s - |pivot - C0|`` to the plane: exactly its distance to the sphere.
+
+    Parameters
+    ----------
+    pivot : (3,) array
+        Slider centre [m].
+    radius : float
+        Dish surface radius [m].
+    zc : float
+        Height of the centre of curvature [m].
+
+    Returns
+    -------
+    pos : (3,) array
+        Tangent point [m].
+    quat : (4,) array
+        Orientation (w, x, y, z) turning e_z into the inward normal [-].
+    """
+    w = np.asarray(pivot, dtype=float) - np.array([0.0, 0.0, zc])
+    u = w / np.linalg.norm(w)
+    pos = np.array([0.0, 0.0, zc]) + radius * u
+    # rotation taking e_z to n = -u: axis e_z x n, half-angle form (1 + e_z.n, e_z x n)
+    q = np.array([1.0 - u[2], u[1], -u[0], 0.0])
+    return pos, q / np.linalg.norm(q)
+
+
+def add_tangent_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radius: float,
+                     facet_size: float, default_class: str | None = None,
+                     name: str = "dish") -> None:
+    """Add the exact spherical dish as its tangent plane, carried by a mocap body.
+
+    MuJoCo has no concave sphere primitive. Against a sphere slider, the sphere of ``radius``
+    is represented exactly, at the slider, by its tangent plane at the point nearest the
+    slider (:func:`tangent_pose`): the plane's normal is the sphere's normal there and the
+    slider's distance to it is its distance to the sphere. The engine moves the mocap body
+    ``name`` to that pose before every step (every collision). A mocap body has no degrees of
+    freedom and zero velocity, so the contact's slip velocity is the slider's velocity
+    relative to the ground, as for a fixed dish (the surface of a sphere turned about its
+    centre is the same surface, at rest). A non-colliding mesh of the cap (group 1) shows the
+    dish in viewers; the plane itself is in group 3 (hidden by default).
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+    radius, zc, plan_radius : float
+        See :func:`cap_facets` [m].
+    facet_size : float
+        Triangle side of the visual cap mesh [m] (no effect on contact).
+    default_class : str or None
+        Default class of the plane geom (contact parameters live there).
+    name : str
+        Name of the mocap body and its plane geom; ``name + "_visual"`` for the mesh,
+        ``name + "_sphere"`` for the numeric element holding ``(zc, radius)``.
+    """
+    facets = cap_facets(radius=radius, zc=zc, plan_radius=plan_radius, facet_size=facet_size)
+    body = spec.worldbody.add_body()
+    body.name = name
+    body.mocap = True
+    # the sphere the plane follows, for the code that moves it: (zc, radius) [m]
+    spec.add_numeric(name=name + "_sphere", data=[zc, radius])
+    pos, quat = tangent_pose(np.zeros(3), radius=radius, zc=zc)  # pivot at the bottom
+    body.pos = pos
+    body.quat = quat
+    geom = body.add_geom(default=_default(spec, default_class))
+    geom.name = name
+    geom.type = mujoco.mjtGeom.mjGEOM_PLANE
+    geom.size = [0.5 * plan_radius, 0.5 * plan_radius, 0.05 * plan_radius]  # drawing only
+    geom.group = 3
+    mesh = spec.add_mesh()
+    mesh.name = name + "_visual"
+    verts = facets.reshape(-1, 3)
+    mesh.uservert = verts.ravel().tolist()
+    mesh.userface = np.arange(verts.shape[0]).tolist()
+    mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL  # an open surface
+    vis = spec.worldbody.add_geom()
+    vis.name = name + "_visual"
+    vis.type = mujoco.mjtGeom.mjGEOM_MESH
+    vis.meshname = mesh.name
+    vis.contype = 0
+    vis.conaffinity = 0
+    vis.group = 1
+    vis.rgba = [0.62, 0.64, 0.68, 0.6]
 
 
 def lentil_vertices(*, face_radius: float, offset: float, plan_radius: float,

@@ -63,7 +63,7 @@ from .scenario import G, Structure
 
 __all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "compile_model"]
 
-_DISHES = ("facets", "hfield")
+_DISHES = ("tangent", "facets", "hfield")
 _SLIDERS = ("sphere", "lentil")
 #: Contact slots reported per step by the contact sensor (more contacts fail the run).
 _CONTACT_SLOTS = 24
@@ -260,7 +260,10 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
 
     facet = settings.facet_size_for(structure)
     plan = settings.plan_radius_for(structure)
-    if settings.dish == "facets":
+    if settings.dish == "tangent":
+        mujoco_dish.add_tangent_dish(spec, radius=Rd, zc=R, plan_radius=plan,
+                                     facet_size=facet, default_class="dish")
+    elif settings.dish == "facets":
         mujoco_dish.add_facet_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
                                    default_class="dish")
     else:
@@ -366,7 +369,16 @@ class _Indices:
         self.sens = slice(int(sens.adr[0]), int(sens.adr[0] + sens.dim[0]))
         self.slider_geom = m.geom("slider").id
         self.dish_geoms = np.array([i for i in range(m.ngeom)
-                                    if m.geom(i).name.startswith("dish")])
+                                    if m.geom(i).name.startswith("dish")
+                                    and m.geom_contype[i] + m.geom_conaffinity[i] > 0])
+        plane = m.geom(int(self.dish_geoms[0])).type == mujoco.mjtGeom.mjGEOM_PLANE
+        dish = m.body("dish").id if plane else -1
+        #: mocap index of the tangent-plane dish (-1: a fixed dish)
+        self.dish_mocap = int(m.body_mocapid[dish]) if plane else -1
+        #: C0 height and surface radius of the tangent-plane dish [m] (numeric "dish_sphere")
+        self.dish_zc, self.dish_radius = (
+            (float(m.numeric("dish_sphere").data[0]), float(m.numeric("dish_sphere").data[1]))
+            if plane else (0.0, 0.0))
 
 
 def _warning_message(d: mujoco.MjData) -> str | None:
@@ -397,28 +409,164 @@ def _initial_state(m: mujoco.MjModel, d: mujoco.MjData, structure: Structure,
         q = c0 + rho * u
         d.qpos[:] = m.qpos0
         d.qpos[idx.base_q] = q
-        mujoco.mj_forward(m, d)
+        _place_dish(m, d, idx)
         gap = _slider_gap(m, d, idx)
         rho += gap
     rho += delta
     d.qpos[idx.base_q] = c0 + rho * u
     d.qvel[:] = 0.0
+    _place_dish(m, d, idx)
     mujoco.mj_forward(m, d)
 
 
+def _place_dish(m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices) -> None:
+    """Move the tangent-plane dish (if any) to the slider's nearest surface point."""
+    if idx.dish_mocap < 0:
+        return
+    pos, quat = mujoco_dish.tangent_pose(d.qpos[idx.base_q], radius=idx.dish_radius,
+                                         zc=idx.dish_zc)
+    d.mocap_pos[idx.dish_mocap] = pos
+    d.mocap_quat[idx.dish_mocap] = quat
+
+
+class _RolloutStepper:
+    """Steps a fixed-geometry model with :func:`mujoco.rollout` (native loop)."""
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData):
+        self.m, self.d = m, d
+        self.ro = mujoco.rollout.Rollout(nthread=0)
+        self.warmstart = d.qacc_warmstart.copy()
+
+    def __enter__(self):
+        self.ro.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.ro.__exit__(*exc)
+
+    def steps(self, state0: np.ndarray, xfrc: np.ndarray):
+        """Steps from ``state0`` under ``xfrc`` (n x nbody x 3) [N]: post-step states and the
+        sensor rows of each step (computed at the state before it)."""
+        m, n = self.m, xfrc.shape[0]
+        ctrl = np.zeros((n, m.nbody, 6))
+        ctrl[:, :, :3] = xfrc
+        st, sd = self.ro.rollout(m, self.d, state0, ctrl.reshape(1, n, -1),
+                                 control_spec=int(mujoco.mjtState.mjSTATE_XFRC_APPLIED),
+                                 initial_warmstart=self.warmstart[None, :])
+        self.warmstart = self.d.qacc_warmstart.copy()
+        return st[0], sd[0]
+
+
+@functools.lru_cache(maxsize=1)
+def _tangent_kernel():
+    """The compiled stepping loop of the tangent-plane dish (numba, calling ``mj_step``).
+
+    Before every step it moves the dish's plane to the tangent point of the pivot (the same
+    arithmetic as :func:`fps_mj.mujoco_dish.tangent_pose`) and writes the step's inertial
+    forces, then calls MuJoCo's own ``mj_step`` through its C API (the library the bindings
+    loaded), and records the state and sensors. Per step this costs about what the rollout
+    loop does, instead of the ~8 us of a Python-level loop.
+    """
+    import ctypes
+    import glob
+    import os
+
+    import numba
+
+    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
+                                             "libmujoco*.so*")))[0]
+    step = ctypes.CDLL(lib_path).mj_step
+    step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    step.restype = None
+
+    @numba.njit(nogil=True)
+    def run(mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
+            bq, im, zc, radius, out_q, out_v, out_sd):
+        n = xfrc.shape[0]
+        for k in range(n):
+            wx, wy, wz = qpos[bq[0]], qpos[bq[1]], qpos[bq[2]] - zc
+            r = np.sqrt(wx * wx + wy * wy + wz * wz)
+            ux, uy, uz = wx / r, wy / r, wz / r
+            mocap_pos[im, 0] = radius * ux
+            mocap_pos[im, 1] = radius * uy
+            mocap_pos[im, 2] = zc + radius * uz
+            qw, qx, qy = 1.0 - uz, uy, -ux
+            s = np.sqrt(qw * qw + qx * qx + qy * qy)
+            mocap_quat[im, 0] = qw / s
+            mocap_quat[im, 1] = qx / s
+            mocap_quat[im, 2] = qy / s
+            mocap_quat[im, 3] = 0.0
+            for b in range(xfrc.shape[1]):
+                for j in range(3):
+                    xfrc_applied[b, j] = xfrc[k, b, j]
+            step(mptr, dptr)
+            out_q[k, :] = qpos
+            out_v[k, :] = qvel
+            out_sd[k, :] = sensordata
+            if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+                return k + 1
+        return n
+
+    return run
+
+
+class _TangentStepper:
+    """Steps the tangent-plane model in ``d`` itself, moving the plane before every step."""
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices,
+                 structure: Structure):
+        if m.nu or m.na or mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS) != (
+                1 + m.nq + m.nv):
+            raise RuntimeError("the tangent-plane stepper expects a model without actuators")
+        self.m, self.d, self.idx = m, d, idx
+        self.run = _tangent_kernel()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def steps(self, state0: np.ndarray, xfrc: np.ndarray):
+        """As :meth:`_RolloutStepper.steps`; ``state0`` must be ``d``'s current state."""
+        m, d, idx = self.m, self.d, self.idx
+        n = xfrc.shape[0]
+        out_q = np.full((n, m.nq), np.nan)
+        out_v = np.full((n, m.nv), np.nan)
+        out_sd = np.full((n, m.nsensordata), np.nan)
+        t0 = d.time
+        done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
+                        d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc),
+                        idx.base_q.astype(np.int64), idx.dish_mocap, idx.dish_zc,
+                        idx.dish_radius, out_q, out_v, out_sd)
+        t = t0 + m.opt.timestep * np.arange(1, n + 1)
+        st = np.column_stack([t, out_q, out_v])
+        if done < n:
+            st[done:] = np.nan
+        return st, out_sd
+
+
 def _slider_gap(m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices) -> float:
-    """Smallest signed distance between the slider and the dish geoms near it [m]."""
-    fromto = np.zeros(6)
-    best = math.inf
-    p = d.geom_xpos[idx.slider_geom]
-    near = idx.dish_geoms[np.linalg.norm(d.geom_xpos[idx.dish_geoms, :2] - p[:2], axis=1)
-                          < 0.2 + 2 * m.geom_rbound[idx.slider_geom]]
-    for g in near:
-        dist = mujoco.mj_geomDistance(m, d, idx.slider_geom, int(g), 0.05, fromto)
-        best = min(best, dist)
-    if not math.isfinite(best):
-        raise RuntimeError("no dish geometry within 5 cm of the slider")
-    return best
+    """Smallest signed distance between the slider and the dish [m].
+
+    Taken from MuJoCo's own collision (the contacts found with a temporary 5 mm margin on
+    the slider; a wider one lets a height field's 50-contact cap drop the nearest cells), so
+    it is the distance the simulation sees for every dish kind;
+    ``mj_geomDistance`` is not used because it misreports height fields (measured:
+    +28 mm for a slider 0.1 mm inside a 0.01 m grid).
+    """
+    g = idx.slider_geom
+    margin = float(m.geom_margin[g])
+    m.geom_margin[g] = 0.005
+    try:
+        mujoco.mj_forward(m, d)
+        dists = [d.contact[i].dist for i in range(d.ncon)
+                 if g in (d.contact[i].geom1, d.contact[i].geom2)]
+    finally:
+        m.geom_margin[g] = margin
+    if not dists:
+        raise RuntimeError("no dish geometry within 5 mm of the slider")
+    return float(min(dists))
 
 
 def _contact_arrays(sd: np.ndarray):
@@ -481,7 +629,6 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
 
     nstep = int(math.floor(motion.duration / dt + 1e-9))
     nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    spec_ctrl = int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
     body_mass = m.body_mass.copy()
     acc = _Accumulator(structure, settings, idx, m)
     state0 = np.empty(nstate)
@@ -489,18 +636,16 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
     acc.set_initial(state0, d.sensordata.copy())
 
     status, message = Status.SUCCESS, "ok"
-    warmstart = d.qacc_warmstart.copy()
     k0 = 0
     last = None
-    with mujoco.rollout.Rollout(nthread=0) as ro:
+    stepper = (_TangentStepper(m, d, idx, structure) if idx.dish_mocap >= 0
+               else _RolloutStepper(m, d))
+    with stepper:
         while k0 < nstep:
             n = min(settings.chunk_steps, nstep - k0)
             ag = motion.accel_at((k0 + np.arange(n)) * dt)  # acts over step j
-            ctrl = np.zeros((n, m.nbody, 6))
-            ctrl[:, :, :3] = -body_mass[None, :, None] * ag[:, None, :]  # -m a_g, every body
-            st, sd = ro.rollout(m, d, state0, ctrl.reshape(1, n, -1), control_spec=spec_ctrl,
-                                initial_warmstart=warmstart[None, :])
-            st, sd = st[0], sd[0]
+            xfrc = -body_mass[None, :, None] * ag[:, None, :]  # -m a_g on every body (n, nbody, 3)
+            st, sd = stepper.steps(state0, xfrc)
             # the sensors of step j are computed at the state before it
             pre = np.vstack([state0[None, :], st[:-1]])
             bad_msg = _warning_message(d)
@@ -527,12 +672,12 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
                            f"reports at most {_CONTACT_SLOTS - 1} reliably")
                 break
             state0 = st[-1].copy()
-            warmstart = d.qacc_warmstart.copy()
             k0 += n
             last = state0
     if status is Status.SUCCESS and last is not None:
         # the final state, with its contact forces, closes the series
         mujoco.mj_setState(m, d, last, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        _place_dish(m, d, idx)
         mujoco.mj_forward(m, d)
         acc.add_final(last, d.sensordata.copy(), nstep, every)
     wall = time.perf_counter() - wall0
