@@ -20,13 +20,21 @@ PLOTS = (
 )
 
 
-def build_blueprint(run_names: Sequence[str]) -> rrb.Blueprint:
+#: Direction from the 3-D view's target to its eye: from the front right, 20 degrees up.
+_EYE_DIRECTION = (0.55, -0.80, 0.30)
+
+
+def build_blueprint(run_names: Sequence[str], *, R: float = 1.0) -> rrb.Blueprint:
     """The default blueprint for a recording written by :mod:`viz.recording`.
 
     Parameters
     ----------
     run_names : sequence of str
         The run tree names (``/<name>/...``) in the recording.
+    R : float
+        Dish radius [m]. Frames the 3-D view: the eye looks at the middle of the storey from
+        2 + 1.5 R metres away, so the view does not zoom out to fit a long force arrow at an
+        impact (N can reach many times W).
 
     Returns
     -------
@@ -35,9 +43,14 @@ def build_blueprint(run_names: Sequence[str]) -> rrb.Blueprint:
         series plots and the phase state timeline on the right.
     """
     runs = list(run_names)
+    target = (0.0, 0.0, 0.45)
+    d = 2.0 + 1.5 * R
+    norm = sum(c * c for c in _EYE_DIRECTION) ** 0.5
+    eye = tuple(t + d * c / norm for t, c in zip(target, _EYE_DIRECTION))
     scene = rrb.Spatial3DView(
         name="3-D (ground frame)", origin="/",
         contents=["/dish/**", *[f"/{r}/world/**" for r in runs]],
+        eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=(0, 0, 1)),
     )
     about = rrb.TextDocumentView(name="about", origin="/about")
     plots = [

@@ -112,14 +112,14 @@ def _open_sink(args: argparse.Namespace, rec, blueprint) -> None:
     # --headless alone: nothing is shown or written (rerun's convention).
 
 
-def _open_recording(args, run_names, *, recording_name: str):
+def _open_recording(args, run_names, *, R: float, recording_name: str):
     """A new recording with the sink of the flags attached; _CommandError if the sink fails."""
     from .blueprint import build_blueprint
     from .recording import new_recording
 
     rec = new_recording(recording_name=recording_name)
     try:
-        _open_sink(args, rec, build_blueprint(run_names))
+        _open_sink(args, rec, build_blueprint(run_names, R=R))
     except (RuntimeError, OSError) as exc:
         raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
     return rec
@@ -169,7 +169,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     structure = structure_from_args(args)
     motion = motion_from_args(args)
     label = f"record {args.record} ({args.components}), reference case {args.case}"
-    rec = _open_recording(args, engines, recording_name=f"fps-mj view: {label}")
+    rec = _open_recording(args, engines, R=structure.R, recording_name=f"fps-mj view: {label}")
     try:
         runs = [(engine, run_engine(engine, args.case, structure, motion, ub0=args.ub0,
                                     output_dt=args.output_dt))
@@ -187,7 +187,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     _check_sink(args)
     demo = DEMOS[args.name]
     engines = _parse_engines(args.engines) if args.engines is not None else default_engines()
-    rec = _open_recording(args, engines, recording_name=f"fps-mj demo: {demo.title}")
+    rec = _open_recording(args, engines, R=demo.make_structure().R,
+                          recording_name=f"fps-mj demo: {demo.title}")
     try:
         runs = run_demo(demo, engines=engines)
     except BaseException:

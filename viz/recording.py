@@ -472,7 +472,7 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
         raise VizError(f"path must end in .rrd, got {str(path)!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
     rec = new_recording(recording_name=recording_name)
-    rec.save(path, default_blueprint=build_blueprint([n for n, _ in runs]))
+    rec.save(path, default_blueprint=build_blueprint([n for n, _ in runs], R=structure.R))
     try:
         log_runs(rec, runs, structure, plan_radius=plan_radius, notes=notes)
         rec.flush()
