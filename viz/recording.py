@@ -262,8 +262,8 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     root = f"/{name}"
     label = _run_label(result)
     msg = f"{label}: status {result.status.value}"
-    if result.message:
-        msg += f", {result.message}"
+    if result.message and result.message != result.status.value:
+        msg += f": {result.message}"
     rec.log(f"{root}/events", rr.TextLog(msg, level="INFO" if result.success else "ERROR"),
             static=True)
     if n == 0:
