@@ -65,8 +65,9 @@ __all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "co
 
 _DISHES = ("tangent", "facets", "hfield")
 _SLIDERS = ("sphere", "lentil")
-#: Contact slots reported per step by the contact sensor (more contacts fail the run).
-_CONTACT_SLOTS = 24
+#: Contact slots reported per step by the contact sensor (more contacts fail the run): a
+#: faceted or height-field dish touches several pieces at once; the tangent plane one.
+_CONTACT_SLOTS = {"tangent": 4, "facets": 24, "hfield": 24}
 #: Distance kept between the contact point and the dish rim [m].
 _RIM_MARGIN = 0.02
 #: Values per contact slot of the sensor: found, force (3, contact frame), dist, normal, tangent.
@@ -81,12 +82,15 @@ class MujocoSettings:
     ----------
     timestep : float
         Integration step [s].
-    dish : {"facets", "hfield"}
-        Dish build: one convex prism per triangular facet, or a height field.
+    dish : {"tangent", "facets", "hfield"}
+        Dish build: the exact sphere as its tangent plane at the slider, moved before every
+        step (sphere slider only); one convex prism per triangular facet; or a height field.
+        See :mod:`fps_mj.mujoco_dish` and ``docs/fidelity.md`` for how each compares.
     slider : {"sphere", "lentil"}
         Point-contact sphere, or articulated lens on a ball joint.
     facet_size : float or None
-        Side of the dish facets (grid spacing for the height field) [m]. None: 0.04 R.
+        Side of the dish facets (grid spacing for the height field; the visual mesh of the
+        tangent dish) [m]. None: 0.04 R.
     plan_radius : float or None
         Plan radius of the dish [m] (its displacement capacity). None: 0.5 R.
     slider_radius : float
@@ -108,7 +112,7 @@ class MujocoSettings:
     """
 
     timestep: float = 5.0e-4
-    dish: str = "facets"
+    dish: str = "tangent"
     slider: str = "sphere"
     facet_size: float | None = None
     plan_radius: float | None = None
@@ -127,6 +131,9 @@ class MujocoSettings:
             raise ValueError(f"dish must be one of {_DISHES}, got {self.dish!r}")
         if self.slider not in _SLIDERS:
             raise ValueError(f"slider must be one of {_SLIDERS}, got {self.slider!r}")
+        if self.dish == "tangent" and self.slider != "sphere":
+            raise ValueError(f"dish 'tangent' needs slider 'sphere' (its distance to the plane "
+                             f"is its distance to the sphere), got slider {self.slider!r}")
         for name in ("facet_size", "plan_radius"):
             if getattr(self, name) is not None:
                 _check_positive_setting(name, getattr(self, name))
@@ -340,7 +347,7 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     s.objname = "slider"
     # intprm = (data fields, reduction, slots): fields found(1) force(2) dist(8) normal(32)
     # tangent(64); reduction 1 = the slots hold the contacts of smallest distance
-    s.intprm = [1 | 2 | 8 | 32 | 64, 1, _CONTACT_SLOTS]
+    s.intprm = [1 | 2 | 8 | 32 | 64, 1, _CONTACT_SLOTS[settings.dish]]
     return spec
 
 
@@ -479,8 +486,8 @@ def _tangent_kernel():
     step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     step.restype = None
 
-    @numba.njit(nogil=True)
-    def run(mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
+    @numba.njit(nogil=True, cache=True)
+    def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
             bq, im, zc, radius, out_q, out_v, out_sd):
         n = xfrc.shape[0]
         for k in range(n):
@@ -507,7 +514,7 @@ def _tangent_kernel():
                 return k + 1
         return n
 
-    return run
+    return functools.partial(run, step)
 
 
 class _TangentStepper:
@@ -572,7 +579,7 @@ def _slider_gap(m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices) -> float:
 def _contact_arrays(sd: np.ndarray):
     """Split (n x slots*11) contact-sensor rows into per-slot force, dist, frame vectors."""
     n = sd.shape[0]
-    s = sd.reshape(n, _CONTACT_SLOTS, _SLOT)
+    s = sd.reshape(n, -1, _SLOT)
     fc = s[:, :, 1:4]          # force in contact frame: normal, t1, t2 (geom1 on geom2)
     dist = s[:, :, 4]
     nrm = s[:, :, 5:8]
@@ -666,10 +673,10 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
                 message = (f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
                            f"capacity {capacity:.3f} m (plan radius {plan!r} m)")
                 break
-            if acc.max_found >= _CONTACT_SLOTS:
+            if acc.max_found >= _CONTACT_SLOTS[settings.dish]:
                 status = Status.FAILED
                 message = (f"{acc.max_found} simultaneous slider contacts: the contact sensor "
-                           f"reports at most {_CONTACT_SLOTS - 1} reliably")
+                           f"reports at most {_CONTACT_SLOTS[settings.dish] - 1} reliably")
                 break
             state0 = st[-1].copy()
             k0 += n
@@ -716,6 +723,8 @@ class _Accumulator:
         self.ub_h_max = 0.0
         self.e0 = None
         self.e_end = None
+        self.events: list[dict] = []
+        self._prev = None  # the last step of the previous chunk, for events across chunks
 
     # -- per-step quantities (vectorised over rows of states) ------------------------------
     def quantities(self, st: np.ndarray, sd: np.ndarray) -> dict:
@@ -791,9 +800,14 @@ class _Accumulator:
         """Steps ``first_index ..``: states before each step, their sensors, the states after."""
         if pre.shape[0] == 0:
             return
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging run's last steps
+            self._add_chunk(pre, sd, ag, post, first_index=first_index, every=every)
+
+    def _add_chunk(self, pre, sd, ag, post, *, first_index: int, every: int) -> None:
         q = self.quantities(pre, sd)
         k = np.arange(pre.shape[0]) + first_index
         self._append(q, np.nonzero(k % every == 0)[0])
+        self._events(q)
         self._peaks(q)
         self._work(q, ag, post)
         self.nsteps += pre.shape[0]
@@ -844,6 +858,43 @@ class _Accumulator:
         self.work["friction"] += float(-(q["F_t"] * vb).sum() * dt)
         self.work["normal"] += float((q["F_n"] * vb).sum() * dt)
 
+    def _events(self, q) -> None:
+        """Stick/slip/liftoff/impact events from the phase changes between consecutive steps.
+
+        Each is located by linear interpolation between the two steps that bracket it: stick
+        and slip where the slip speed crosses ``stick_speed``; liftoff and impact where the
+        pivot's penetration of the pivot sphere, ``|q - C0| - R`` (the contact's signed
+        distance on the tangent-plane dish), crosses zero, or, where it does not change sign
+        between the two steps (facet sag, or a contact whose force reached zero while still
+        touching), where the contact force does. ``ub_x``, ``ub_y`` are interpolated alike.
+        """
+        pen = np.linalg.norm(q["ub"] - self.c0, axis=1) - self.s.R
+        cur = dict(t=q["t"], phase=q["phase"], speed=q["speed"], N=q["N"], pen=pen,
+                   ub=q["ub"][:, :2])
+        if self._prev is not None:
+            cur = {k: np.concatenate([self._prev[k], v]) for k, v in cur.items()}
+        self._prev = {k: v[-1:] for k, v in cur.items()}
+        ph = cur["phase"]
+        for i in np.flatnonzero(ph[1:] != ph[:-1]):
+            a, b = int(ph[i]), int(ph[i + 1])
+            if b == Phase.FLIGHT:
+                kind = "liftoff"
+            elif a == Phase.FLIGHT:
+                kind = "impact"
+            else:
+                kind = "slip" if b == Phase.SLIP else "stick"
+            if kind in ("slip", "stick"):
+                y0, y1 = cur["speed"][i] - self.settings.stick_speed, \
+                    cur["speed"][i + 1] - self.settings.stick_speed
+            elif cur["pen"][i] * cur["pen"][i + 1] < 0:
+                y0, y1 = cur["pen"][i], cur["pen"][i + 1]
+            else:
+                y0, y1 = cur["N"][i], cur["N"][i + 1]
+            w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+            ub = (1 - w) * cur["ub"][i] + w * cur["ub"][i + 1]
+            self.events.append({"t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]),
+                                "kind": kind, "ub_x": float(ub[0]), "ub_y": float(ub[1])})
+
     def result(self, *, status, message, params, wall_s) -> SimulationResult:
         cat = {k: np.concatenate([smp[k] for smp in self.samples]) for k in self.samples[0]}
         p = self.p
@@ -855,7 +906,7 @@ class _Accumulator:
             f_mu=cat["F_t"], f_pend=-cat["F_n"][:, :2], V=cat["V"], phase=cat["phase"],
             peaks=peaks, energy=self._energy(), status=status, message=message,
             engine="mujoco", case="mujoco", params=params,
-            warnings=[] if status is Status.SUCCESS else [message], wall_s=wall_s, events=[])
+            warnings=[] if status is Status.SUCCESS else [message], wall_s=wall_s, events=self.events)
 
     def _energy(self) -> dict:
         """Energy balance [J] (PHYSICS.md §7): input = kinetic + potential + friction + viscous
