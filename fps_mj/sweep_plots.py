@@ -9,8 +9,9 @@ cases or components it compares); each curve is one variant of the other swept p
   isolator deformation and base shear (Fig. 8).
 - ``fig9_cases_vs_IV.png``: the same error for cases I, II, III (and MuJoCo, when swept) against
   case IV (Fig. 9); made when case II or III is swept.
-- ``fig11_bidirectional.png``: peak under bidirectional input (x and y act) over the peak under
-  unidirectional input (x only; the same vertical input), for |ub| and |V| (Fig. 11).
+- ``fig11_bidirectional.png``: error of unidirectional input (x only) against bidirectional
+  input (x and y; the same vertical input), (peak_uni - peak_bi) / peak_bi, for the peaks of
+  |ub| and |V| (Fig. 11; negative: unidirectional analysis underestimates).
 
 σ is the sample standard deviation over the records (ddof = 1); with one record there is no
 band. Statistics are taken over the successful runs only.
@@ -238,15 +239,15 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
             for b, u in uni_of.items():
                 sel = [r for r in ok if r["components"] in (b, u)]
                 curves.update(_ratio_curves(
-                    sel, key, vary_b, match_keys=match_b, ratio=lambda a, d: a / d,
-                    select_num=lambda r, b=b: r["components"] == b,
-                    select_den=lambda r, u=u: r["components"] == u))
+                    sel, key, vary_b, match_keys=match_b, ratio=_error,
+                    select_num=lambda r, u=u: r["components"] == u,
+                    select_den=lambda r, b=b: r["components"] == b))
             n += _plot_curves(plt, ax, curves, vary_b,
-                              ylabel=f"{text}:\nbidirectional / unidirectional [-]")
-            ax.axhline(1.0, color="k", lw=0.6)
+                              ylabel=f"error in {text}\n(peak_uni − peak_bi) / peak_bi [-]")
+            ax.axhline(0.0, color="k", lw=0.6)
         if n:
-            title = ("Bidirectional against unidirectional input (Fig. 11): "
-                     + "; ".join(f"{b} over {u}" for b, u in uni_of.items()))
+            title = ("Unidirectional against bidirectional input (Fig. 11): "
+                     + "; ".join(f"components {u} against {b}" for b, u in uni_of.items()))
             made.append(_finish(fig, axes, out / "fig11_bidirectional.png", title))
         plt.close(fig)
     return made

@@ -297,3 +297,38 @@ def test_bad_parameter_value_fails_its_runs(tmp_path):
     assert report.failed == 1
     bad = next(r for r in rows if float(r["mu"]) < 0)
     assert bad["status"] == "failed" and "mu must be >= 0" in bad["message"]
+
+
+def test_existing_scheduler_by_address(tmp_path):
+    """--scheduler: the sweep runs on a cluster that it did not start, and leaves it running."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        spec = spec_from_dict({"records": ["pulse"], "T0": [0.5, 1.0], "duration": 2})
+        report = run_sweep(spec, tmp_path / "o", scheduler=cluster.scheduler_address,
+                           plots=False)
+        assert (report.computed, report.failed, report.workers) == (2, 0, 1)
+        with Client(cluster.scheduler_address) as client:  # still up
+            assert len(client.scheduler_info()["workers"]) == 1
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    spec = spec_from_dict({"records": ["pulse"], "T0": [0.5]})
+    with pytest.raises(SweepError, match=r"--scheduler tcp://127.0.0.1:9: cannot connect"):
+        run_sweep(spec, tmp_path / "o", scheduler="tcp://127.0.0.1:9", plots=False)
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
+
+
+@pytest.mark.parametrize("name, runs", [
+    # the run counts stated in each file's comment
+    ("fig6_normal_force.toml", 540), ("fig8_case_I_vs_IV.toml", 120),
+    ("fig9_cases_vs_IV.toml", 240), ("fig11_bidirectional.toml", 120),
+    ("mujoco_vs_reference.toml", 90),
+])
+def test_example_specs_parse(name, runs):
+    assert len(expand_runs(load_spec(EXAMPLES / name))) == runs

@@ -1,0 +1,126 @@
+"""Wall time of the issue-6 benchmark sweep (a Fig. 8 sweep), through the public command line.
+
+Usage::
+
+    python benchmarks/bench_sweep.py [--workers 2] [--skip-mujoco] [--mujoco-speedup-records 1]
+                                     [--out DIR]
+
+The sweep: records corralitos, elcentro and pacoima (three components each, their full length),
+20 periods T0 from 0.1 s to 3 s, alpha = 0.2, beta = 7 (the paper's defaults):
+
+1. reference engine, cases I and IV: 120 runs (target <= 60 s);
+2. the same with one worker, for the speed-up from 1 to ``--workers`` workers;
+3. MuJoCo engine (it has no case: its contact is the physics): 60 runs (target <= 120 s),
+   if ``fps_mj.mujoco_engine`` imports;
+4. MuJoCo on ``--mujoco-speedup-records`` record(s) x 20 periods with 1 and ``--workers``
+   workers, for its speed-up (0 skips it).
+
+Each measurement is one ``fps-mj sweep`` command in a fresh output folder, timed from outside:
+cluster start-up, record loading, numba's cached-code load in each worker, the runs, the
+results table and the plots are all included. Runs/s is runs / that wall time. Speed-ups are
+ratios of wall times measured in this session, on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+RECORDS = "corralitos,elcentro,pacoima"
+T0 = "0.1:3:20"
+
+
+def _fps_mj() -> list[str]:
+    exe = shutil.which("fps-mj")
+    return [exe] if exe else [sys.executable, "-m", "fps_mj.cli"]
+
+
+def sweep(out: Path, *, records: str, engines: str, cases: str | None, workers: int) -> dict:
+    """Run one sweep command; returns its wall time and the counts from results.csv."""
+    cmd = [*_fps_mj(), "sweep", "--records", records, "--T0", T0, "--components", "xyz",
+           "--engines", engines, "--out", str(out), "--workers", str(workers)]
+    if cases:
+        cmd += ["--cases", cases]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 1):  # 1: the sweep ran, some runs failed
+        sys.exit(f"bench_sweep: {' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr}")
+    with open(out / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    failed = [r for r in rows if r["status"] != "success"]
+    solve = sum(float(r["wall_s"]) for r in rows if r["wall_s"] not in ("", "nan"))
+    return {"wall": wall, "runs": len(rows), "failed": failed, "solve_s": solve,
+            "plots": sorted(p.name for p in (out / "plots").glob("*.png"))}
+
+
+def report(name: str, r: dict, target: float | None = None) -> None:
+    verdict = ""
+    if target is not None:
+        verdict = f" (target <= {target:.0f} s: {'met' if r['wall'] <= target else 'NOT met'})"
+    print(f"{name}: {r['runs']} runs in {r['wall']:.1f} s wall = {r['runs'] / r['wall']:.2f} "
+          f"runs/s{verdict}; sum of per-run solve times {r['solve_s']:.1f} s; "
+          f"{len(r['failed'])} failed")
+    for row in r["failed"]:
+        print(f"    failed: {row['record']} T0 = {float(row['T0']):.3f} s {row['engine']} "
+              f"{row['case']}: {row['message']}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 2,
+                   help="workers of the parallel runs (default: every core)")
+    p.add_argument("--skip-mujoco", action="store_true", help="reference engine only")
+    p.add_argument("--mujoco-speedup-records", type=int, default=1,
+                   help="records of the MuJoCo 1-worker/N-worker comparison (0: skip)")
+    p.add_argument("--out", default=None, help="keep the sweep folders here (default: temp)")
+    args = p.parse_args()
+    root = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_sweep_"))
+    if root.exists() and args.out:
+        shutil.rmtree(root)
+    root.mkdir(parents=True, exist_ok=True)
+    n = args.workers
+    print(f"machine: {os.cpu_count()} cores; sweep: {RECORDS} x T0 = {T0} (xyz, full length)")
+
+    ref_n = sweep(root / f"reference_{n}w", records=RECORDS, engines="reference", cases="I,IV",
+                  workers=n)
+    report(f"reference, cases I + IV, {n} workers", ref_n, 60)
+    print(f"    plots: {', '.join(ref_n['plots'])}")
+    if n > 1:
+        ref_1 = sweep(root / "reference_1w", records=RECORDS, engines="reference",
+                      cases="I,IV", workers=1)
+        report("reference, cases I + IV, 1 worker", ref_1)
+        print(f"reference speed-up 1 -> {n} workers: {ref_1['wall'] / ref_n['wall']:.2f}x")
+
+    if args.skip_mujoco:
+        return
+    if importlib.util.find_spec("fps_mj.mujoco_engine") is None:
+        print("MuJoCo engine: not available (fps_mj.mujoco_engine missing); skipped")
+        return
+    mj_n = sweep(root / f"mujoco_{n}w", records=RECORDS, engines="mujoco", cases=None,
+                 workers=n)
+    report(f"MuJoCo, {n} workers", mj_n, 120)
+    k = args.mujoco_speedup_records
+    if k > 0 and n > 1:
+        subset = ",".join(RECORDS.split(",")[:k])
+        a = sweep(root / "mujoco_sub_1w", records=subset, engines="mujoco", cases=None,
+                  workers=1)
+        b = sweep(root / f"mujoco_sub_{n}w", records=subset, engines="mujoco", cases=None,
+                  workers=n)
+        report(f"MuJoCo, {subset}, 1 worker", a)
+        report(f"MuJoCo, {subset}, {n} workers", b)
+        print(f"MuJoCo speed-up 1 -> {n} workers ({subset}): {a['wall'] / b['wall']:.2f}x")
+    if not args.out:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
