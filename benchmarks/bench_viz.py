@@ -7,9 +7,7 @@ time. Measured as ratios against a baseline measured in the same session:
    solve, writing timeseries.csv and summary.json) with ``--rrd FILE.rrd`` over the same command
    without it. Repeats alternate between the variants so that drifting machine load hits all
    alike; the median of each is reported, and the ratio of the best (minimum) of each, which is
-   less sensitive to other load on a shared machine. A third variant calls ``viz.preload()``
-   first: the proposed change to cli.py (start importing rerun on a thread before the solve
-   when --rrd is given).
+   less sensitive to other load on a shared machine.
 2. the fixed part: importing rerun (and pandas, which pyarrow imports on its first conversion)
    in a fresh process, over importing the project alone.
 3. in process, imports excluded: the time of ``viz.recording.save_single`` over the time of
@@ -33,15 +31,8 @@ import time
 from pathlib import Path
 
 
-#: ``fps-mj`` with ``viz.preload()`` called first: what cli.py's simulate would do with the
-#: proposed change (start importing rerun on a thread before the solve when --rrd is given).
-_PRELOAD = ("import sys, viz; viz.preload(); from fps_mj.cli import main; "
-            "sys.exit(main(sys.argv[1:]))")
-
-
-def _simulate_cmd(args, out: Path, rrd: Path | None, *, preload: bool = False) -> list[str]:
-    launcher = ["-c", _PRELOAD] if preload else ["-m", "fps_mj.cli"]
-    cmd = [sys.executable, *launcher, "simulate", "--engine", args.engine,
+def _simulate_cmd(args, out: Path, rrd: Path | None) -> list[str]:
+    cmd = [sys.executable, "-m", "fps_mj.cli", "simulate", "--engine", args.engine,
            "--record", args.record, "--duration", str(args.duration),
            "--output-dt", str(args.output_dt), "--out", str(out)]
     if args.case:
@@ -52,23 +43,20 @@ def _simulate_cmd(args, out: Path, rrd: Path | None, *, preload: bool = False) -
 
 
 def end_to_end(args, tmp: Path) -> dict:
-    kinds = ("plain", "rrd", "rrd_preload")
+    kinds = ("plain", "rrd")
     walls: dict[str, list[float]] = {k: [] for k in kinds}
     rrd = tmp / "run.rrd"
     subprocess.run(_simulate_cmd(args, tmp / "warm", rrd), check=True, capture_output=True)
     for k in range(args.repeats):
         for kind in kinds if k % 2 == 0 else kinds[::-1]:
-            cmd = _simulate_cmd(args, tmp / f"{kind}{k}", None if kind == "plain" else rrd,
-                                preload=kind == "rrd_preload")
+            cmd = _simulate_cmd(args, tmp / f"{kind}{k}", None if kind == "plain" else rrd)
             t0 = time.perf_counter()
             subprocess.run(cmd, check=True, capture_output=True)
             walls[kind].append(time.perf_counter() - t0)
     med = {k: statistics.median(v) for k, v in walls.items()}
     best = {k: min(v) for k, v in walls.items()}
-    return {"plain_s": med["plain"], "rrd_s": med["rrd"], "rrd_preload_s": med["rrd_preload"],
+    return {"plain_s": med["plain"], "rrd_s": med["rrd"],
             "ratio": med["rrd"] / med["plain"], "ratio_of_best": best["rrd"] / best["plain"],
-            "ratio_preload": med["rrd_preload"] / med["plain"],
-            "ratio_preload_of_best": best["rrd_preload"] / best["plain"],
             **{f"{k}_all_s": v for k, v in walls.items()}, "rrd_bytes": rrd.stat().st_size}
 
 
@@ -139,8 +127,6 @@ def main(argv=None) -> int:
           f"ratio {e2e['ratio']:.3f} (best of each: {e2e['ratio_of_best']:.3f}; "
           f".rrd {e2e['rrd_bytes'] / 1e6:.1f} MB)")
     print(f"  of which importing rerun (+ pandas, via pyarrow): {imp['extra_s']:.3f} s")
-    print(f"  with viz.preload() before the solve: {e2e['rrd_preload_s']:.3f} s, ratio "
-          f"{e2e['ratio_preload']:.3f} (best of each: {e2e['ratio_preload_of_best']:.3f})")
     print(f"  in process: solve {inp['solve_s']:.3f} s, save_single {inp['log_s']:.3f} s, "
           f"ratio {inp['ratio']:.3f}")
     if args.json:
