@@ -18,6 +18,8 @@ class _CommandError(ValueError):
     """Bad command-line input; the message names the flag. A ValueError, so that
     ``fps_mj.cli.main`` prints it as a one-line error and exits 2 (also under
     ``python -m fps_mj.cli``, where cli.CLIError is a second class)."""
+
+
 _SINK_FLAGS = ("save", "spawn", "connect", "serve", "stdout")
 
 
@@ -85,8 +87,8 @@ def _parse_engines(text: str) -> tuple[str, ...]:
 def _check_sink(args: argparse.Namespace) -> None:
     given = [f for f in _SINK_FLAGS if getattr(args, f, None) not in (None, False)]
     if len(given) > 1:
-        raise _CommandError("give at most one of --save, --spawn, --connect, --serve, --stdout; got "
-                       + ", ".join(f"--{f}" for f in given))
+        raise _CommandError("give at most one of --save, --spawn, --connect, --serve, --stdout; "
+                            "got " + ", ".join(f"--{f}" for f in given))
     if args.save is not None and Path(args.save).suffix != ".rrd":
         raise _CommandError(f"--save must name a .rrd file, got {args.save!r}")
     if args.url is not None and not args.connect:

@@ -79,7 +79,8 @@ TRAIL_MAX_VERTICES = 400
 
 #: Colours of the runs, in the order they are logged (RGB).
 RUN_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189))
-_PHASE_COLORS = {Phase.STICK: (120, 120, 120), Phase.SLIP: (31, 160, 90), Phase.FLIGHT: (220, 40, 40)}
+_PHASE_COLORS = {Phase.STICK: (120, 120, 120), Phase.SLIP: (31, 160, 90),
+                 Phase.FLIGHT: (220, 40, 40)}
 
 #: Event kinds shown as markers on the N / W plot, and their marker shapes.
 MARKED_EVENTS = {"liftoff": "up", "impact": "down"}
@@ -395,7 +396,8 @@ def _log_phase_states(rec, path, t, phase) -> None:
     rec.log(path, rr.StateConfiguration(
         values=list(PHASE_LABELS), labels=list(PHASE_LABELS),
         colors=[_PHASE_COLORS[p] for p in Phase]), static=True)
-    labels = [PHASE_LABELS[int(c)] if 0 <= int(c) < len(PHASE_LABELS) else "" for c in phase[change]]
+    labels = [PHASE_LABELS[int(c)] if 0 <= int(c) < len(PHASE_LABELS) else ""
+              for c in phase[change]]
     rec.send_columns(path, indexes=[_time_column(t[change])],
                      columns=rr.StateChange.columns(state=labels))
 
