@@ -65,6 +65,12 @@ __all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "co
 
 _DISHES = ("tangent", "facets", "hfield")
 _SLIDERS = ("sphere", "lentil")
+_INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
+                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
+_SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "CG": mujoco.mjtSolver.mjSOL_CG,
+            "PGS": mujoco.mjtSolver.mjSOL_PGS}
 #: Contact slots reported per step by the contact sensor (more contacts fail the run): a
 #: faceted or height-field dish touches several pieces at once; the tangent plane one.
 _CONTACT_SLOTS = {"tangent": 4, "facets": 24, "hfield": 24}
@@ -101,6 +107,14 @@ class MujocoSettings:
         Ratio of friction to normal constraint impedance [-].
     noslip_iterations : int
         Noslip solver iterations (removes creep of stuck contacts) [-].
+    integrator : {"Euler", "implicitfast", "implicit", "RK4"}
+        MuJoCo integrator.
+    solver : {"Newton", "CG", "PGS"}
+        MuJoCo constraint solver.
+    solref, solimp : tuple or None
+        Contact ``solref`` (2 values) and ``solimp`` (5 values) used as given, instead of the
+        ones derived from ``k_v`` and ``e`` (:func:`contact_parameters`); for the fidelity
+        study of what other choices do. None: derived.
     iterations : int
         Main constraint-solver iterations [-].
     tolerance : float
@@ -120,6 +134,10 @@ class MujocoSettings:
     impedance: float = 0.01
     impratio: float = 1.0e4
     noslip_iterations: int = 0
+    integrator: str = "Euler"
+    solver: str = "Newton"
+    solref: tuple | None = None
+    solimp: tuple | None = None
     iterations: int = 50
     tolerance: float = 1e-10
     stick_speed: float = 1.0e-4
@@ -141,6 +159,17 @@ class MujocoSettings:
         if not 0 < self.impedance < 1:
             raise ValueError(f"impedance must be in (0, 1), got {self.impedance!r}")
         _check_positive_setting("impratio", self.impratio)
+        if self.integrator not in _INTEGRATORS:
+            raise ValueError(f"integrator must be one of {tuple(_INTEGRATORS)}, "
+                             f"got {self.integrator!r}")
+        if self.solver not in _SOLVERS:
+            raise ValueError(f"solver must be one of {tuple(_SOLVERS)}, got {self.solver!r}")
+        for name, size in (("solref", 2), ("solimp", 5)):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, tuple) or len(v) != size
+                                  or not all(math.isfinite(x) for x in v)):
+                raise ValueError(f"{name} must be None or a tuple of {size} finite numbers, "
+                                 f"got {v!r}")
         _check_positive_setting("stick_speed", self.stick_speed)
         for name in ("noslip_iterations", "iterations", "chunk_steps"):
             v = getattr(self, name)
@@ -198,8 +227,11 @@ def contact_parameters(structure: Structure, settings: MujocoSettings) -> dict:
     k_s = (1 - d) * kv / m
     b_s = (1 - d) * cv / m
     # constant impedance: dmin = dmax = d, so width, midpoint and power do not matter
-    return {"solref": (-k_s, -b_s), "solimp": (d, d, 1.0e-3, 0.5, 2.0), "kv": kv, "cv": cv,
-            "m_eff": m, "k_s": k_s, "b_s": b_s}
+    solref = (-k_s, -b_s) if settings.solref is None else tuple(settings.solref)
+    solimp = (d, d, 1.0e-3, 0.5, 2.0) if settings.solimp is None else tuple(settings.solimp)
+    return {"solref": solref, "solimp": solimp, "kv": kv, "cv": cv,
+            "m_eff": m, "k_s": k_s, "b_s": b_s, "derived": settings.solref is None
+            and settings.solimp is None}
 
 
 def _add_joint(body, name: str, axis, *, stiffness=0.0, damping=0.0, springref=0.0):
@@ -232,8 +264,8 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     opt.timestep = settings.timestep
     opt.gravity = [0.0, 0.0, -G]
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.integrator = _INTEGRATORS[settings.integrator]
+    opt.solver = _SOLVERS[settings.solver]
     opt.impratio = settings.impratio
     opt.noslip_iterations = settings.noslip_iterations
     opt.iterations = settings.iterations

@@ -1,0 +1,407 @@
+"""Contact-model fidelity table (issue 4, point 2): MuJoCo settings against the reference solver.
+
+Usage::
+
+    python benchmarks/fidelity_table.py [--quick] [--out docs/fidelity.md] [--only NAME ...]
+
+For each setting of the MuJoCo model (dish kind and resolution, slider, time step, integrator,
+solver, solref/solimp, impratio and noslip) it runs the fixed set of scenarios below, compares
+each run with the reference solver (``fps_mj.compare.compare_results``) and times it:
+
+- free vibration: rigid structure, x0 = 0.2 m, R = 1 m, mu = 0.03 (vs case IV);
+- the lateral impulse with the paper's Fig. 4 parameters, T0 = 0.5 s and rigid
+  (``fps_mj.validate`` scenarios, vs case IV);
+- Corralitos x, xy and xyz at T0 = 0.3, 0.5 and 1.0 s (vs case IV);
+- the vertical pulse with uplift, rigid and T0 = 0.5 s (``fps_mj.validate``, vs the gap model).
+
+It also measures, per setting, the creep of a stuck slider under 0.5 mu W and the restitution
+of a 0.3 m/s drop (the contact mapping's e = 0.9). Errors are scored against the tolerances of
+``fps-mj validate`` (issue 4: |ub| 2 %, V 3 %, N 3 %, NRMSE of ub 5 %; uplift time 10 %, impact
+N 15 %), applied to every scenario of the set. The default settings are chosen by the rule of
+issue 4: of the settings whose runs all succeed and that run Corralitos xyz (T0 = 0.5 s) at
+least 50x faster than real time, the one with the smallest worst error/tolerance ratio.
+
+``--quick`` runs a few settings on three scenarios (for iteration); the full table takes
+several minutes on one core. The table is written as markdown (with the date, the machine and
+the commit) to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import math
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+import reference_solver
+from fps_mj import ground_motion as gm
+from fps_mj import mujoco_engine as me
+from fps_mj import validate
+from fps_mj.compare import compare_results
+from fps_mj.results import Phase
+from fps_mj.scenario import G, Structure
+
+#: Tolerances of issue 4 / fps-mj validate, applied to every scenario of the set.
+TOL_IV = {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05}
+TOL_PHYS = {"uplift_time": 0.10, "impact_N": 0.15}
+#: Real-time factor the defaults must reach on Corralitos xyz (issue 3, point 10).
+REAL_TIME_TARGET = 50.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    name: str
+    structure: Structure
+    motion: object
+    against: str
+    ub0: float = 0.0
+
+
+def cases(quick: bool) -> list[Case]:
+    """The scenario set of issue 4, point 2 (a three-scenario subset with ``quick``)."""
+    by_name = {s.name: s for s in validate.SCENARIOS}
+    out = []
+    if not quick:
+        out.append(Case("free vibration", Structure(T0=0.0, mu=0.03, R=1.0),
+                        gm.free(3.0, dt=0.005), "IV", ub0=0.2))
+    imp = ["impulse, T0 0.5 s"] + ([] if quick else ["impulse, rigid"])
+    for n in imp:
+        s = by_name[n]
+        out.append(Case(n, s.structure, s.motion(), s.against))
+    comps = ("xyz",) if quick else ("x", "xy", "xyz")
+    periods = (0.5,) if quick else (0.3, 0.5, 1.0)
+    for c in comps:
+        rec = gm.load_record("corralitos", components=c)
+        for T0 in periods:
+            out.append(Case(f"corralitos {c}, T0 {T0} s", Structure(T0=T0), rec, "IV"))
+    upl = ["uplift pulse, T0 0.5 s"] + ([] if quick else ["uplift pulse, rigid"])
+    for n in upl:
+        s = by_name[n]
+        out.append(Case(n, s.structure, s.motion(), s.against))
+    return out
+
+
+def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
+    """(group, label, settings): one change at a time from the default."""
+    S = me.MujocoSettings
+    full = [
+        ("default", "tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, "
+                    "impratio 1e4", S()),
+        ("dish", "facets h 0.04 R (previous default)", S(dish="facets")),
+        ("dish", "facets h 0.02 R", S(dish="facets", facet_size=0.02)),
+        ("dish", "facets h 0.04 R, slider r_s 0.05 m", S(dish="facets", slider_radius=0.05)),
+        ("dish", "hfield h 0.04 R, slider r_s 0.2 m", S(dish="hfield")),
+        ("dish", "hfield h 0.02 m, slider r_s 0.05 m",
+         S(dish="hfield", facet_size=0.02, slider_radius=0.05)),
+        ("dish", "hfield h 0.01 m, slider r_s 0.05 m",
+         S(dish="hfield", facet_size=0.01, slider_radius=0.05)),
+        ("slider", "facets h 0.04 R, lens slider (articulated)",
+         S(dish="facets", slider="lentil")),
+        ("slider", "tangent dish, slider r_s 0.05 m", S(slider_radius=0.05)),
+        ("step", "timestep 0.25 ms", S(timestep=2.5e-4)),
+        ("step", "timestep 1 ms", S(timestep=1e-3)),
+        ("step", "timestep 2 ms", S(timestep=2e-3)),
+        ("integrator", "implicitfast", S(integrator="implicitfast")),
+        ("integrator", "RK4", S(integrator="RK4")),
+        ("integrator", "implicitfast, 1 ms", S(integrator="implicitfast", timestep=1e-3)),
+        ("solver", "CG", S(solver="CG")),
+        ("solver", "Newton, 3 iterations, tol 1e-6", S(iterations=3, tolerance=1e-6)),
+        ("solref", "impedance d 0.001", S(impedance=0.001)),
+        ("solref", "impedance d 0.1", S(impedance=0.1)),
+        ("solref", "impedance d 0.5", S(impedance=0.5)),
+        ("solref", "MuJoCo default solref (0.02, 1), solimp (0.9, 0.95, 0.001, 0.5, 2)",
+         S(solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0))),
+        ("solref", "derived solref, solimp width shaping (0.01, 0.1, 0.001, 0.5, 2)",
+         S(solimp=(0.01, 0.1, 0.001, 0.5, 2.0))),
+        ("friction", "impratio 1", S(impratio=1.0)),
+        ("friction", "impratio 10", S(impratio=10.0)),
+        ("friction", "impratio 100", S(impratio=100.0)),
+        ("friction", "impratio 10, noslip 10", S(impratio=10.0, noslip_iterations=10)),
+        ("friction", "impratio 1e4, noslip 10", S(noslip_iterations=10)),
+    ]
+    if quick:
+        keep = {"tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, impratio 1e4",
+                "facets h 0.04 R (previous default)", "timestep 1 ms", "impratio 10"}
+        return [x for x in full if x[1] in keep]
+    return full
+
+
+# --- per-setting side measurements -----------------------------------------------------------
+
+def measure_creep(settings: me.MujocoSettings, mu: float = 0.07, T: float = 2.0) -> float:
+    """Slip speed of a rigid structure held by friction under 0.5 mu W [m/s]."""
+    s = Structure(T0=0.0, mu=mu)
+    dt = 0.005
+    t = np.arange(int(T / dt) + 1) * dt
+    a = np.zeros((t.size, 3))
+    a[:, 0] = 0.5 * mu * G * np.minimum(t / 0.2, 1.0)
+    r = me.simulate(s, gm.GroundMotion(dt=dt, accel=a, event="creep", station="synthetic"),
+                    settings=settings, output_dt=0.005)
+    if not r.success:
+        return math.nan
+    late = r.t >= T / 2
+    return abs(float(np.polyfit(r.t[late], r.ub[late, 0], 1)[0]))
+
+
+def measure_restitution(settings: me.MujocoSettings, v0: float = 0.3) -> float:
+    """Rebound over impact speed of the pivot in a drop without gravity at ``v0`` [-]."""
+    s = Structure(T0=0.0)
+    m = me.compile_model(s, settings)
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, True)
+    me._initial_state(m, d, s, idx, 0.0)
+    z_touch = float(d.qpos[idx.base_q[2]]) + s.W / s.kv_eff
+    spec = me.build_spec(s, settings)
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    iz, vz = idx.base_q[2], idx.base_v[2]
+    me._initial_state(m, d, s, idx, 0.0)
+    d.qpos[iz] = z_touch
+    d.qvel[:] = 0.0
+    d.qvel[vz] = -v0
+    for _ in range(int(round(0.1 / m.opt.timestep))):
+        mujoco.mj_step(m, d)
+        if d.qpos[iz] > z_touch or not np.isfinite(d.qpos).all():
+            break
+    if sum(w.number for w in d.warning) or not d.qpos[iz] > z_touch:
+        return math.nan
+    return float(d.qvel[vz] / v0)
+
+
+# --- running the set -------------------------------------------------------------------------
+
+def _errors(case: Case, mj, ref) -> dict:
+    met = compare_results(mj, ref, case.structure)
+    q = met["quantities"]
+    if case.against == "IV":
+        return {"ub_peak": q["ub"]["peak_error"], "V_peak": q["V"]["peak_error"],
+                "N_max": q["N"]["peak_error"], "ub_nrmse": q["ub"]["nrmse"]}
+    a, b = mj.peaks["uplift_s"], ref.peaks["uplift_s"]
+    return {"uplift_time": (a - b) / b if b > 0 else math.inf,
+            "impact_N": q["N"]["peak_error"]}
+
+
+def run_setting(settings: me.MujocoSettings, case_list: list[Case], refs: dict) -> dict:
+    rows = []
+    for c in case_list:
+        me.compile_model(c.structure, settings)  # compile outside the timing (cached)
+        t0 = time.perf_counter()
+        mj = me.simulate(c.structure, c.motion, ub0=c.ub0, output_dt=0.005, settings=settings)
+        wall = time.perf_counter() - t0
+        row = {"case": c.name, "against": c.against, "wall_s": wall,
+               "duration_s": c.motion.duration, "ok": mj.success, "message": mj.message,
+               "contacts_mean": mj.params.get("mujoco_contacts_per_step_mean", math.nan),
+               "nstep": mj.params.get("mujoco_nstep", 0)}
+        if mj.success:
+            row["errors"] = _errors(c, mj, refs[c.name])
+            tol = TOL_IV if c.against == "IV" else TOL_PHYS
+            row["ratio"] = max(abs(v) / tol[k] for k, v in row["errors"].items())
+        rows.append(row)
+    return {"rows": rows, "creep": measure_creep(settings),
+            "restitution": measure_restitution(settings)}
+
+
+def summarise(res: dict) -> dict:
+    rows = res["rows"]
+    ok = all(r["ok"] for r in rows)
+    worst = {}
+    for r in rows:
+        for k, v in r.get("errors", {}).items():
+            worst[k] = max(worst.get(k, 0.0), abs(v))
+    bench = [r for r in rows if r["case"] == "corralitos xyz, T0 0.5 s"]
+    rt = (bench[0]["duration_s"] / bench[0]["wall_s"]) if bench and bench[0]["ok"] else math.nan
+    n_checks = sum(len(r.get("errors", {})) for r in rows)
+    n_pass = sum(
+        abs(v) <= (TOL_IV if r["against"] == "IV" else TOL_PHYS)[k]
+        for r in rows for k, v in r.get("errors", {}).items())
+    return {
+        "ok": ok, "worst": worst,
+        "ratio": max((r["ratio"] for r in rows if "ratio" in r), default=math.inf)
+        if ok else math.inf,
+        "wall": sum(r["wall_s"] for r in rows), "rt": rt,
+        "contacts": bench[0]["contacts_mean"] if bench else math.nan,
+        "n_pass": n_pass, "n_checks": n_checks,
+        "failed": [f"{r['case']}: {r['message']}" for r in rows if not r["ok"]],
+    }
+
+
+#: Issue 3's contact requirements a default must also meet: drop restitution within 0.02 of
+#: e, and creep of a stuck slider below a tenth of the stick threshold (tests/test_mujoco_engine).
+E_TOL = 0.02
+CREEP_MAX = 0.1 * me.MujocoSettings().stick_speed
+
+
+def eligible(sm: dict, res: dict) -> bool:
+    """Runs all succeed, >= 50x real time on Corralitos xyz, e and creep within issue 3's."""
+    return (sm["ok"] and sm["rt"] >= REAL_TIME_TARGET
+            and abs(res["restitution"] - Structure().e) <= E_TOL
+            and res["creep"] < CREEP_MAX)
+
+
+def choose_default(table):
+    """Issue 4's rule: the most accurate (smallest worst error/tolerance) eligible setting."""
+    ok = [x for x in table if eligible(x[3], x[4])]  # (group, label, settings, summary, res)
+    return min(ok, key=lambda x: x[3]["ratio"]) if ok else None
+
+
+# --- markdown --------------------------------------------------------------------------------
+
+def _pct(v) -> str:
+    return "—" if v is None or not math.isfinite(v) else f"{100 * v:.2f}"
+
+
+def _machine() -> str:
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import os
+
+    return (f"{cpu}, {os.cpu_count()} logical cores (shared with other jobs; MuJoCo runs on "
+            f"one thread), Python {platform.python_version()}, MuJoCo {mujoco.__version__}, "
+            f"{platform.system()} {platform.release()}")
+
+
+def _commit() -> str:
+    try:
+        root = Path(__file__).resolve().parents[1]
+        h = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
+                           capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "fps_mj", "benchmarks"],
+                               cwd=root, capture_output=True, text=True).stdout.strip()
+        return h + (" (with uncommitted changes in fps_mj/ or benchmarks/)" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def markdown(table, case_list, chosen, *, quick: bool, total_s: float) -> str:
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    L = [
+        "# MuJoCo contact fidelity: settings against the reference solver",
+        "",
+        f"Generated by `benchmarks/fidelity_table.py{' --quick' if quick else ''}` on {now}, "
+        f"commit {_commit()}.  ",
+        f"Machine: {_machine()}. Whole table: {total_s:.0f} s.",
+        "",
+        "Scenarios (issue 4, point 2): " + "; ".join(c.name for c in case_list) + ". "
+        "No-uplift scenarios are held against case IV, uplift ones against the physical gap "
+        "model. Errors are signed peak errors (MuJoCo − reference)/reference, and the NRMSE of "
+        "|ub| (RMS of the vector difference over the reference peak), in percent; the "
+        "columns give the worst (largest magnitude) over the scenarios. *worst/tol* is the "
+        "largest error over its `fps-mj validate` tolerance (|ub| 2 %, V 3 %, N 3 %, NRMSE "
+        "5 %, uplift time 10 %, impact N 15 %): below 1 every check of the set passes. "
+        "*wall* is the MuJoCo time of the whole set; *x RT* the real-time factor on "
+        "Corralitos xyz, T0 0.5 s (40 s of record), model compiled beforehand; *c/step* the "
+        "mean slider contacts per step there. *creep*: slip speed of a stuck slider under "
+        "0.5 μW; *e*: restitution of a 0.3 m/s drop (target 0.9 ± 0.02).",
+        "",
+        "| group | setting | ok | max \\|ub\\| err % | max V err % | max N err % | "
+        "max NRMSE ub % | max uplift t err % | max impact N err % | worst/tol | checks passed "
+        "| wall s | x RT | c/step | creep µm/s | e |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for group, label, _s, sm, res in table:
+        w = sm["worst"]
+        mark = " **(chosen)**" if chosen is not None and label == chosen[1] else ""
+        L.append(
+            f"| {group} | {label}{mark} | {'yes' if sm['ok'] else 'FAILED'} | "
+            f"{_pct(w.get('ub_peak'))} | {_pct(w.get('V_peak'))} | {_pct(w.get('N_max'))} | "
+            f"{_pct(w.get('ub_nrmse'))} | {_pct(w.get('uplift_time'))} | "
+            f"{_pct(w.get('impact_N'))} | "
+            f"{sm['ratio']:.2f} | {sm['n_pass']}/{sm['n_checks']} | {sm['wall']:.1f} | "
+            f"{sm['rt']:.0f} | {sm['contacts']:.2f} | {1e6 * res['creep']:.3g} | "
+            f"{res['restitution']:.3f} |".replace("| nan |", "| — |").replace("| inf |",
+                                                                             "| — |"))
+    failed = [(label, sm["failed"]) for _g, label, _s, sm, _r in table if sm["failed"]]
+    if failed:
+        L += ["", "Failed runs:", ""]
+        for label, msgs in failed:
+            for m in msgs:
+                L.append(f"- {label} — {m}")
+    L += ["", "## Per scenario", ""]
+    for group, label, _s, sm, res in table:
+        if not (group == "default" or (chosen is not None and label == chosen[1])
+                or label.startswith("facets h 0.04 R (previous")):
+            continue
+        L += [f"### {label}", "",
+              "| scenario | vs | errors % | worst/tol | wall s | steps | c/step |",
+              "|---|---|---|---|---|---|---|"]
+        for r in res["rows"]:
+            if r["ok"]:
+                errs = ", ".join(f"{k} {100 * v:+.2f}" for k, v in r["errors"].items())
+                L.append(f"| {r['case']} | {r['against']} | {errs} | {r['ratio']:.2f} | "
+                         f"{r['wall_s']:.2f} | {r['nstep']} | {r['contacts_mean']:.2f} |")
+            else:
+                L.append(f"| {r['case']} | {r['against']} | FAILED: {r['message']} | — | "
+                         f"{r['wall_s']:.2f} | — | — |")
+        L.append("")
+    L += ["## Choice of the defaults", ""]
+    if chosen is None:
+        L.append(f"No setting reached {REAL_TIME_TARGET:.0f}x real time with all runs "
+                 "successful.")
+    else:
+        L.append(f"Rule (issue 4): of the settings whose runs all succeed, that run "
+                 f"Corralitos xyz at least {REAL_TIME_TARGET:.0f}x faster than real time and "
+                 f"that meet issue 3's contact checks (drop restitution within ±{E_TOL} of "
+                 f"e = 0.9, creep below {1e6 * CREEP_MAX:.0f} µm/s), the one with the "
+                 f"smallest worst error/tolerance. Chosen: **{chosen[1]}** "
+                 f"(worst/tol {chosen[3]['ratio']:.2f}, {chosen[3]['rt']:.0f}x real time).")
+    L.append("")
+    return "\n".join(L)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="a few settings on three scenarios")
+    p.add_argument("--out", default=None, help="markdown file to write (default: print)")
+    p.add_argument("--only", nargs="*", default=None,
+                   help="run only the settings whose label contains one of these strings")
+    args = p.parse_args(argv)
+
+    t_all = time.perf_counter()
+    case_list = cases(args.quick)
+    refs = {}
+    for c in case_list:
+        refs[c.name] = reference_solver.simulate(c.structure, c.motion, case=c.against,
+                                                 ub0=c.ub0, output_dt=0.005)
+        if not refs[c.name].success:
+            print(f"reference failed on {c.name}: {refs[c.name].message}", file=sys.stderr)
+            return 2
+    me.simulate(Structure(), gm.free(0.01))  # JIT of the stepping loop, outside the timings
+    table = []
+    for group, label, st in settings_list(args.quick):
+        if args.only and not any(o in label for o in args.only):
+            continue
+        t0 = time.perf_counter()
+        res = run_setting(st, case_list, refs)
+        sm = summarise(res)
+        table.append((group, label, st, sm, res))
+        print(f"{label}: ok {sm['ok']}, worst/tol {sm['ratio']:.2f}, "
+              f"{sm['n_pass']}/{sm['n_checks']} pass, x RT {sm['rt']:.0f}, "
+              f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    chosen = choose_default([(g, lab, st, sm, res) for g, lab, st, sm, res in table])
+    md = markdown(table, case_list, chosen, quick=args.quick,
+                  total_s=time.perf_counter() - t_all)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(md)
+    else:
+        print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
