@@ -161,6 +161,9 @@ def test_two_runs_round_trip(tmp_path):
 
     reader = RrdReader(path)
     assert len(reader.recordings()) == 1
+    # The file is finished when save_runs returns: its footer (the chunk manifest, which
+    # RrdReader.store() needs) is already there.
+    assert len(reader.store()) > 0
     assert len(reader.blueprints()) == 1, "the blueprint travels with the file"
     data = read_rrd(path)
     check_run(data, "reference", ref, s)
@@ -456,3 +459,17 @@ def test_view_logs_both_engines(tmp_path):
     for engine in ("reference", "mujoco"):
         result = run_engine(engine, "IV", s, motion, ub0=0.0, output_dt=0.005)
         check_run(data, engine, result, s)
+
+
+def test_save_is_atomic(tmp_path, monkeypatch):
+    """A failure while logging leaves neither the target nor a temporary file behind."""
+    s = Structure()
+    res = synthetic_result(s, duration=0.5)
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("interrupted")
+
+    monkeypatch.setattr(recording, "log_run", boom)
+    with pytest.raises(RuntimeError, match="interrupted"):
+        recording.save_single(res, s, tmp_path / "a.rrd")
+    assert list(tmp_path.iterdir()) == []

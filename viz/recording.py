@@ -465,7 +465,9 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
               recording_name: str | None = None) -> None:
     """Write the runs to the ``.rrd`` file ``path``, with the blueprint. Needs no display.
 
-    The file is complete when this returns.
+    The file is written atomically (to a temporary file in the same folder, then renamed), as
+    the other outputs are: it is complete when this returns, and an interrupted call leaves no
+    half-written ``path``.
     """
     from .blueprint import build_blueprint
 
@@ -473,13 +475,18 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
     if path.suffix != ".rrd":
         raise VizError(f"path must end in .rrd, got {str(path)!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     rec = new_recording(recording_name=recording_name)
-    rec.save(path, default_blueprint=build_blueprint([n for n, _ in runs], R=structure.R))
+    rec.save(tmp, default_blueprint=build_blueprint([n for n, _ in runs], R=structure.R))
     try:
         log_runs(rec, runs, structure, plan_radius=plan_radius, notes=notes)
         rec.flush()
-    finally:
+        rec.disconnect()  # closes the file sink: the footer is written
+        os.replace(tmp, path)
+    except BaseException:
         rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def save_single(result: SimulationResult, structure: Structure, path: str | os.PathLike) -> None:
