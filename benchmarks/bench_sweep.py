@@ -2,8 +2,8 @@
 
 Usage::
 
-    python benchmarks/bench_sweep.py [--workers 2] [--skip-mujoco] [--mujoco-speedup-records 1]
-                                     [--out DIR]
+    python benchmarks/bench_sweep.py [--workers 2] [--repeat 3] [--skip-mujoco]
+                                     [--mujoco-speedup-records 1] [--out DIR]
 
 The sweep: records corralitos, elcentro and pacoima (three components each, their full length),
 20 periods T0 from 0.1 s to 3 s, alpha = 0.2, beta = 7 (the paper's defaults):
@@ -18,7 +18,10 @@ The sweep: records corralitos, elcentro and pacoima (three components each, thei
 Each measurement is one ``fps-mj sweep`` command in a fresh output folder, timed from outside:
 cluster start-up, record loading, numba's cached-code load in each worker, the runs, the
 results table and the plots are all included. Runs/s is runs / that wall time. Speed-ups are
-ratios of wall times measured in this session, on this machine.
+ratios of wall times measured in this session, on this machine; with ``--repeat`` the 1-worker
+and N-worker sweeps alternate and the medians are compared, so that a change in the load of a
+shared machine hits both alike. "CPU share" is the runs' thread CPU time over their wall time:
+1.0 when each worker had a core to itself, less when the cores were shared.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import csv
 import importlib.util
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -58,7 +62,9 @@ def sweep(out: Path, *, records: str, engines: str, cases: str | None, workers: 
         rows = list(csv.DictReader(fh))
     failed = [r for r in rows if r["status"] != "success"]
     solve = sum(float(r["wall_s"]) for r in rows if r["wall_s"] not in ("", "nan"))
+    cpu = sum(float(r["cpu_s"]) for r in rows if r["cpu_s"] not in ("", "nan"))
     return {"wall": wall, "runs": len(rows), "failed": failed, "solve_s": solve,
+            "cpu_share": cpu / solve if solve > 0 else float("nan"),
             "plots": sorted(p.name for p in (out / "plots").glob("*.png"))}
 
 
@@ -67,17 +73,42 @@ def report(name: str, r: dict, target: float | None = None) -> None:
     if target is not None:
         verdict = f" (target <= {target:.0f} s: {'met' if r['wall'] <= target else 'NOT met'})"
     print(f"{name}: {r['runs']} runs in {r['wall']:.1f} s wall = {r['runs'] / r['wall']:.2f} "
-          f"runs/s{verdict}; sum of per-run solve times {r['solve_s']:.1f} s; "
-          f"{len(r['failed'])} failed")
+          f"runs/s{verdict}; sum of per-run solve times {r['solve_s']:.1f} s, CPU share "
+          f"{r['cpu_share']:.2f}; {len(r['failed'])} failed; load average {_load()}")
     for row in r["failed"]:
         print(f"    failed: {row['record']} T0 = {float(row['T0']):.3f} s {row['engine']} "
               f"{row['case']}: {row['message']}")
+
+
+def _load() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:  # pragma: no cover - not on this platform
+        return "?"
+
+
+def speedup(name: str, root: Path, *, records: str, engines: str, cases: str | None, n: int,
+            repeat: int) -> None:
+    """1 worker against n workers, alternating, ``repeat`` times each; medians compared."""
+    walls = {1: [], n: []}
+    for i in range(repeat):
+        for w in (1, n):
+            folder = "".join(c if c.isalnum() else "_" for c in name)
+            r = sweep(root / f"{folder}_{w}w_{i}", records=records, engines=engines, cases=cases,
+                      workers=w)
+            report(f"{name}, {w} worker(s), try {i + 1}", r)
+            walls[w].append(r["wall"])
+    m1, mn = statistics.median(walls[1]), statistics.median(walls[n])
+    print(f"{name} speed-up 1 -> {n} workers: {m1 / mn:.2f}x (median wall {m1:.1f} s -> "
+          f"{mn:.1f} s over {repeat} alternating tries)")
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--workers", type=int, default=os.cpu_count() or 2,
                    help="workers of the parallel runs (default: every core)")
+    p.add_argument("--repeat", type=int, default=3,
+                   help="alternating 1-worker/N-worker tries of the reference speed-up")
     p.add_argument("--skip-mujoco", action="store_true", help="reference engine only")
     p.add_argument("--mujoco-speedup-records", type=int, default=1,
                    help="records of the MuJoCo 1-worker/N-worker comparison (0: skip)")
@@ -94,11 +125,9 @@ def main() -> None:
                   workers=n)
     report(f"reference, cases I + IV, {n} workers", ref_n, 60)
     print(f"    plots: {', '.join(ref_n['plots'])}")
-    if n > 1:
-        ref_1 = sweep(root / "reference_1w", records=RECORDS, engines="reference",
-                      cases="I,IV", workers=1)
-        report("reference, cases I + IV, 1 worker", ref_1)
-        print(f"reference speed-up 1 -> {n} workers: {ref_1['wall'] / ref_n['wall']:.2f}x")
+    if n > 1 and args.repeat > 0:
+        speedup("reference", root, records=RECORDS, engines="reference", cases="I,IV", n=n,
+                repeat=args.repeat)
 
     if args.skip_mujoco:
         return
@@ -111,13 +140,8 @@ def main() -> None:
     k = args.mujoco_speedup_records
     if k > 0 and n > 1:
         subset = ",".join(RECORDS.split(",")[:k])
-        a = sweep(root / "mujoco_sub_1w", records=subset, engines="mujoco", cases=None,
-                  workers=1)
-        b = sweep(root / f"mujoco_sub_{n}w", records=subset, engines="mujoco", cases=None,
-                  workers=n)
-        report(f"MuJoCo, {subset}, 1 worker", a)
-        report(f"MuJoCo, {subset}, {n} workers", b)
-        print(f"MuJoCo speed-up 1 -> {n} workers ({subset}): {a['wall'] / b['wall']:.2f}x")
+        speedup(f"MuJoCo ({subset})", root, records=subset, engines="mujoco", cases=None, n=n,
+                repeat=1)
     if not args.out:
         shutil.rmtree(root, ignore_errors=True)
 

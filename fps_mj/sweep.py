@@ -18,7 +18,7 @@ The sweep is the cartesian product of every list. Results go to ``DIR``:
   write) is ignored and cut off on restart.
 - ``results.csv``: one row per run, rebuilt atomically from the journal (columns: ``record,
   components, T0, alpha, beta, engine, case``, the other parameters the spec names, ``status,
-  message, wall_s``, the :data:`fps_mj.results.PEAK_KEYS`, and ``key``).
+  message, wall_s``, the :data:`fps_mj.results.PEAK_KEYS`, ``cpu_s`` and ``key``).
 - ``spec.toml`` (the spec as given) and ``sweep.json`` (the normalised spec, which identifies the
   sweep: a rerun with the same spec resumes it and computes only the missing or failed runs; a
   different spec is refused unless ``overwrite``).
@@ -389,9 +389,11 @@ def expand_runs(spec: SweepSpec) -> list[dict]:
 
 
 def results_columns(spec: SweepSpec) -> list[str]:
-    """Columns of results.csv: INTERFACE.md's, the other parameters named in the spec, ``key``."""
+    """Columns of results.csv: INTERFACE.md's, the other parameters named in the spec, then
+    ``cpu_s`` (CPU time of the run's thread [s]; below wall_s when the cores are shared) and
+    ``key``."""
     return [*CORE_COLUMNS, *(n for n in PARAMS if n in spec.params), *STATUS_COLUMNS,
-            *PEAK_KEYS, "key"]
+            *PEAK_KEYS, "cpu_s", "key"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -416,9 +418,10 @@ def _one_line(exc: BaseException) -> str:
     return msg if isinstance(exc, ValueError) and msg else f"{type(exc).__name__}: {msg}"
 
 
-def _failed_row(run: dict, message: str, wall_s: float = float("nan")) -> dict:
+def _failed_row(run: dict, message: str, wall_s: float = float("nan"),
+                cpu_s: float = float("nan")) -> dict:
     row = {k: v for k, v in run.items() if k != "record_spec"}
-    row.update(status=Status.FAILED.value, message=message, wall_s=wall_s)
+    row.update(status=Status.FAILED.value, message=message, wall_s=wall_s, cpu_s=cpu_s)
     row.update({k: None for k in PEAK_KEYS})
     return row
 
@@ -428,24 +431,25 @@ def _run_one(run: dict, motion) -> dict:
     from .cli import run_engine
     from .scenario import Structure
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     try:
         structure = Structure(T0=run["T0"], alpha=run["alpha"], beta=run["beta"],
                               **{n: run[n] for n in _STRUCTURE_PARAMS})
         result = run_engine(run["engine"], run["case"], structure, motion, ub0=run["ub0"],
                             output_dt=run["output_dt"])
     except Exception as exc:  # noqa: BLE001 - any failure is recorded for this run
-        return _failed_row(run, _one_line(exc), time.perf_counter() - t0)
-    wall = time.perf_counter() - t0
+        return _failed_row(run, _one_line(exc), time.perf_counter() - t0,
+                           time.thread_time() - c0)
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
     if not result.success:
-        return _failed_row(run, " ".join(str(result.message).split()) or "failed", wall)
+        return _failed_row(run, " ".join(str(result.message).split()) or "failed", wall, cpu)
     peaks = {k: result.peaks.get(k) for k in PEAK_KEYS}
     bad = [k for k, v in peaks.items() if v is None or not math.isfinite(float(v))]
     if bad:
-        return _failed_row(run, f"non-finite peak(s) {', '.join(bad)}", wall)
+        return _failed_row(run, f"non-finite peak(s) {', '.join(bad)}", wall, cpu)
     row = {k: v for k, v in run.items() if k != "record_spec"}
     row.update(status=Status.SUCCESS.value, message=" ".join(str(result.message).split()),
-               wall_s=wall, **{k: float(v) for k, v in peaks.items()})
+               wall_s=wall, cpu_s=cpu, **{k: float(v) for k, v in peaks.items()})
     return row
 
 
@@ -514,7 +518,7 @@ def _csv_cell(v) -> str:
     if v is None:
         return ""
     if isinstance(v, float):
-        return repr(v)  # shortest text that round-trips
+        return repr(v) if math.isfinite(v) else ""  # shortest text that round-trips
     return str(v)
 
 

@@ -38,7 +38,8 @@ def _read_csv(path):
 
 
 def _without_wall(rows):
-    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    """Rows less their timings (wall_s, cpu_s), which differ from run to run."""
+    return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in rows]
 
 
 def _children():
