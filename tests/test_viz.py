@@ -244,6 +244,15 @@ def test_force_arrows_and_bodies(tmp_path):
     top = vecs("/reference/world/superstructure", "Boxes3D:centers")
     np.testing.assert_allclose(top, res.ub + res.u + [0, 0, recording.STOREY_HEIGHT],
                                rtol=0, atol=1e-6)  # float32 of values < 2 m: 1.2e-7 m
+    # The column joins the top of the base slab to the bottom of the superstructure slab.
+    cols = data[("/reference/world/column", False)]
+    order = np.argsort(time_ns(cols), kind="stable")
+    seg = np.asarray(cols["LineStrips3D:strips"].flatten().flatten().flatten(),
+                     dtype=float).reshape(-1, 2, 3)[order]
+    bottom = res.ub + [0, 0, recording.BASE_OFFSET + recording.BASE_HALF_SIZE[2]]
+    np.testing.assert_allclose(seg[:, 0], bottom, rtol=0, atol=1e-6)  # float32, as above
+    np.testing.assert_allclose(seg[:, 1], top - [0, 0, recording.SUPERSTRUCTURE_HALF_SIZE[2]],
+                               rtol=0, atol=1e-6)
     # The trail ends at the slider's position at each update.
     cols = data[("/reference/world/trail", False)]
     t_upd = time_ns(cols)

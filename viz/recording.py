@@ -295,7 +295,8 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
                        top - [0, 0, SUPERSTRUCTURE_HALF_SIZE[2]]], axis=1)  # (n x 2 x 3)
     rec.log(f"{w}/column", rr.LineStrips3D.from_fields(colors=[color], radii=[0.008]),
             static=True)
-    rec.send_columns(f"{w}/column", indexes=[time], columns=rr.LineStrips3D.columns(strips=column))
+    rec.send_columns(f"{w}/column", indexes=[time], columns=rr.LineStrips3D.columns(
+        strips=_strips_array(column.reshape(-1, 3), np.arange(0, 2 * n + 1, 2))))
     t_trail, strips = _growing_trail(t, q)
     rec.log(f"{w}/trail", rr.LineStrips3D.from_fields(colors=[color], radii=[0.004]),
             static=True)
@@ -371,8 +372,6 @@ def _growing_trail(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, object]:
     Row k holds the samples ``vert[vert < upd[k]]`` of the path, then the current position
     ``p[upd[k]]``. Built as one arrow array (vectorised), not one numpy array per row.
     """
-    import pyarrow as pa
-
     n = len(t)
     upd = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_UPDATES)).round().astype(np.int64))
     vert = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_VERTICES)).round().astype(np.int64))
@@ -381,11 +380,20 @@ def _growing_trail(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, object]:
     j = np.arange(offsets[-1]) - np.repeat(offsets[:-1], counts)  # position within the row
     last = j == np.repeat(counts - 1, counts)
     idx = np.where(last, np.repeat(upd, counts), vert[np.minimum(j, len(vert) - 1)])
+    return t[upd], _strips_array(p[idx], offsets)
+
+
+def _strips_array(points: np.ndarray, offsets: np.ndarray):
+    """Line strips as one arrow array of rerun's LineStrip3D type: strip k is
+    ``points[offsets[k]:offsets[k + 1]]`` ((m x 3) points, (k + 1,) offsets). Vectorised:
+    rerun's own conversion loops over the strips in Python."""
+    import pyarrow as pa
+
     strip_type = rr.components.LineStrip3DBatch([np.zeros((2, 3))]).as_arrow_array().type
-    points = pa.FixedSizeListArray.from_arrays(
-        pa.array(p[idx].astype(np.float32).ravel()), type=strip_type.value_type)
-    strips = pa.ListArray.from_arrays(pa.array(offsets), points, type=strip_type)
-    return t[upd], strips
+    flat = pa.array(np.ascontiguousarray(points, dtype=np.float32).ravel())
+    vertices = pa.FixedSizeListArray.from_arrays(flat, type=strip_type.value_type)
+    return pa.ListArray.from_arrays(pa.array(np.asarray(offsets, dtype=np.int32)), vertices,
+                                    type=strip_type)
 
 
 def _log_phase_states(rec, path, t, phase) -> None:
