@@ -62,7 +62,15 @@ class Demo:
     @property
     def notes(self) -> str:
         """Markdown for the recording's ``about`` tab."""
-        return f"# Demo: {self.title}\n\n{self.explanation}\n"
+        return f"# Demo: {self.title}\n\n{self.explanation}\n\n{MUJOCO_NOTE}\n"
+
+
+#: Said with every demo: what the MuJoCo run shows differently, and why.
+MUJOCO_NOTE = (
+    "In the MuJoCo run the soft contact creeps while the bearing is nominally stuck (tens of "
+    "micrometres before a breakaway, a fraction of a mm/s after the free vibration stops), and "
+    "the engine reports that creep as slip: compare the positions, not only the phase labels."
+)
 
 
 DEMOS: dict[str, Demo] = {d.name: d for d in (
@@ -75,8 +83,7 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
             "lasts about pi sqrt(R/g) = 1.0 s whatever the amplitude, and friction takes about "
             "2 mu R = 0.04 m off each swing (a straight-line decay, not the exponential of "
             "viscous damping); the slider stops for an instant at each reversal (phase 0) and "
-            "sticks for good once it is back within mu R = 0.02 m of the centre (MuJoCo's "
-            "soft contact lets it creep slowly there, a fraction of a mm/s, shown as slip)."
+            "sticks for good once it is back within mu R = 0.02 m of the centre."
         ),
         structure=dict(mu=0.02),
         record="free", record_options=dict(duration=8.0), ub0=0.2,
