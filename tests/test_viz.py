@@ -16,13 +16,12 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("rerun")
-from rerun.chunk import RrdReader  # noqa: E402
+from rerun.chunk import RrdReader
 
-from fps_mj.results import Phase, SimulationResult, Status  # noqa: E402
-from fps_mj.scenario import G, Structure  # noqa: E402
-from viz import recording  # noqa: E402
-from viz.recording import (  # noqa: E402
+from fps_mj.results import Phase, SimulationResult, Status
+from fps_mj.scenario import G, Structure
+from viz import recording
+from viz.recording import (
     DISH_RINGS, DISH_SEGMENTS, dish_mesh, dish_triangle_count, dish_vertex_count,
 )
 
@@ -101,8 +100,11 @@ def check_run(data, name: str, result: SimulationResult, structure: Structure) -
     t_ns, n_over_w = scalars(data, f"/{name}/plots/N_over_W")
     # Logged times: the result's samples, rounded to rerun's int64 ns.
     np.testing.assert_array_equal(t_ns, np.round(result.t * 1e9).astype(np.int64))
-    # rerun stores Scalars as float64: N / W comes back bit for bit.
+    # rerun stores Scalars as float64: N / W comes back bit for bit ...
     np.testing.assert_array_equal(n_over_w, result.N / structure.W)
+    # ... so N itself is recovered to 2 ulp (one division, one multiplication, each rounded).
+    np.testing.assert_allclose(n_over_w * structure.W, result.N,
+                               rtol=2 * np.finfo(float).eps, atol=0)
     _, fx = scalars(data, f"/{name}/plots/f_over_W/x")
     np.testing.assert_array_equal(fx, result.f[:, 0] / structure.W)
     _, vy = scalars(data, f"/{name}/plots/V_over_msg/y")
