@@ -464,6 +464,24 @@ def _worker_version() -> str:
     return __version__
 
 
+def _warm_worker(engines: tuple) -> str:
+    """Load each engine's compiled code in this worker process once, before the tasks, so that
+    numba's cache load (~0.35 s a process) is not counted in a run's wall_s."""
+    from . import __version__
+
+    if "reference" in engines:
+        import reference_solver
+
+        from .ground_motion import free
+        from .scenario import Structure
+
+        reference_solver.simulate(Structure(), free(0.05), case="IV")
+        reference_solver.simulate(Structure(T0=0.0), free(0.05), case="physical")
+    if "mujoco" in engines:
+        from . import mujoco_engine  # noqa: F401 - imports MuJoCo and its numba loop
+    return __version__
+
+
 # --------------------------------------------------------------------------------------------
 # The journal and the table
 # --------------------------------------------------------------------------------------------
@@ -706,8 +724,9 @@ def _open_client(workers: int | None, scheduler: str | None, processes: bool):
     return client, cluster
 
 
-def _check_workers(client, scheduler: str | None) -> int:
-    """Worker threads on the cluster; every worker must run this fps-mj version."""
+def _check_workers(client, scheduler: str | None, engines: tuple) -> int:
+    """Worker threads on the cluster; every worker must run this fps-mj version. Warms each
+    worker (:func:`_warm_worker`)."""
     from . import __version__
 
     where = f"--scheduler {scheduler}" if scheduler else "the local cluster"
@@ -721,6 +740,10 @@ def _check_workers(client, scheduler: str | None) -> int:
         w, v = next(iter(wrong.items()))
         raise SweepError(f"{where}: worker {w} runs fps-mj {v}, this client {__version__}; "
                          f"install the same version everywhere")
+    try:
+        client.run(_warm_worker, engines)
+    except Exception:  # noqa: BLE001 - a warm-up failure shows again, per run, in the table
+        pass
     info = client.scheduler_info(n_workers=-1) if _takes_n_workers(client) \
         else client.scheduler_info()
     return sum(w.get("nthreads", 1) for w in info["workers"].values()) or 1
@@ -837,7 +860,8 @@ def _compute(todo, rows, out, columns, runs, *, workers, scheduler, batch, proce
             return len(failed_now), 0.0, 0
         client, cluster = _open_client(workers, scheduler, processes)
         try:
-            nworkers = _check_workers(client, scheduler)
+            nworkers = _check_workers(client, scheduler,
+                                      tuple(sorted({r["engine"] for r in todo})))
             tasks = _batches(todo, nworkers, batch)
             if progress:
                 progress(SweepProgress(total, done, failed, reused,
