@@ -133,7 +133,7 @@ def test_dish_mesh_lies_on_the_sphere(R, a, rings, segments):
     # Every vertex on |p - C0| = R, C0 = (0, 0, R) (PHYSICS.md §1); 1e-12 m: round-off of
     # sqrt at R <= 2.5 m.
     np.testing.assert_allclose(np.linalg.norm(v - [0, 0, R], axis=1), R, rtol=0, atol=1e-12)
-    assert np.hypot(v[:, 0], v[:, 1]).max() == pytest.approx(a, rel=1e-12)
+    assert np.hypot(v[:, 0], v[:, 1]).max() == pytest.approx(a, rel=1e-12)  # cos, sin round-off
     assert v[:, 2].min() == 0.0  # lowest point at the origin
     np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-12)
     # Every triangle is used once, faces up (its normal agrees with the inward normal).
