@@ -43,6 +43,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import sys
 import time
 import tomllib
@@ -804,12 +805,14 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
         reused = len(runs) - len(todo)
         atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
         computed, compute_s, nworkers = 0, 0.0, 0
-        if todo:
-            computed, compute_s, nworkers = _compute(
-                todo, rows, out, columns, runs, workers=workers, scheduler=scheduler,
-                batch=batch, processes=processes, progress=progress, reused=reused,
-                wall0=wall0)
-        atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
+        try:
+            if todo:
+                computed, compute_s, nworkers = _compute(
+                    todo, rows, out, columns, runs, workers=workers, scheduler=scheduler,
+                    batch=batch, processes=processes, progress=progress, reused=reused,
+                    wall0=wall0)
+        finally:  # interrupted or not, the table holds every journaled row
+            atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
         keys = {r["key"] for r in runs}
         failed = sum(1 for k, r in rows.items()
                      if k in keys and r.get("status") != Status.SUCCESS.value)
@@ -994,6 +997,11 @@ def _stderr_progress():
 def _cmd_sweep(args: argparse.Namespace) -> int:
     # SweepError is a ValueError: fps_mj.cli.main prints it as a one-line error, exit 2
     overrides = _overrides_from_args(args)
+
+    def _terminate(signum, frame):  # SIGTERM (a batch system's time limit) as Ctrl-C: clean up
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         if args.spec:
             spec = load_spec(args.spec, overrides=overrides)
@@ -1009,6 +1017,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         print(f"\nfps-mj sweep: interrupted; finished runs are kept in {args.out}/{_JOURNAL}: "
               f"rerun the same command to resume", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(f"{report.total} runs: {report.computed} computed, {report.reused} reused, "
           f"{report.failed} failed; {report.wall_s:.1f} s -> {Path(args.out) / _RESULTS}"
           + (f" and {len(report.plots)} plots" if report.plots else ""))
