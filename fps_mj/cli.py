@@ -26,8 +26,12 @@ _PLUGINS = (
 CASES = ("I", "II", "III", "IV", "physical")
 
 
-class CLIError(Exception):
-    """Bad command-line input; the message names the argument."""
+class CLIError(ValueError):
+    """Bad command-line input; the message names the argument.
+
+    A ValueError, so that ``main`` reports it in one line even when this module runs as
+    ``python -m fps_mj.cli`` (where plugins raise the class of ``fps_mj.cli``, not of
+    ``__main__``)."""
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser, *, engine: bool = True) -> None:
@@ -140,9 +144,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except CLIError as exc:
-        print(f"fps-mj {args.command}: error: {exc}", file=sys.stderr)
-        return 2
     except (ParameterError, ValueError, OSError) as exc:
         print(f"fps-mj {args.command}: error: {exc}", file=sys.stderr)
         return 2
