@@ -173,6 +173,36 @@ def test_sweep_killed_then_resumed_gives_the_uninterrupted_table(tmp_path):
     assert _without_wall(rows_killed) == _without_wall(rows_whole)
 
 
+def test_sigterm_stops_workers_and_keeps_the_table(tmp_path):
+    """SIGTERM (a batch system's time limit) cleans up like Ctrl-C."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(RESUME_SPEC)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "fps_mj.cli", "sweep", str(spec), "--out",
+                             str(out), "--workers", "2", "--batch", "1", "--no-plots"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    journal = out / "rows.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.exists() and journal.read_bytes().count(b"\n") >= 3:
+            break
+        time.sleep(0.01)
+    workers = psutil.Process(proc.pid).children(recursive=True)
+    proc.send_signal(signal.SIGTERM)
+    try:
+        rc = proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = proc.stderr.read()
+    assert rc == 130, err
+    assert "rerun the same command to resume" in err
+    psutil.wait_procs(workers, timeout=10)
+    assert not [w for w in workers if w.is_running() and w.status() != psutil.STATUS_ZOMBIE]
+    rows = read_journal(journal)
+    assert len(_read_csv(out / "results.csv")[1]) == len(rows) < 60
+
+
 def test_resume_recomputes_only_missing_and_failed_rows(tmp_path):
     spec = spec_from_dict({"records": ["pulse"], "T0": "0.2:1:5", "duration": 3,
                            "runs": [{"engine": "reference", "case": "IV"}]})
