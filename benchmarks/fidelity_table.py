@@ -54,6 +54,8 @@ TOL_IV = {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05}
 TOL_PHYS = {"uplift_time": 0.10, "impact_N": 0.15}
 #: Real-time factor the defaults must reach on Corralitos xyz (issue 3, point 10).
 REAL_TIME_TARGET = 50.0
+#: The benchmark scenario of issue 3 (its wall time is the best of two runs).
+BENCH_CASE = "corralitos xyz, T0 0.5 s"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,6 +107,7 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
          S(dish="hfield", facet_size=0.01, slider_radius=0.05)),
         ("slider", "facets h 0.04 R, lens slider (articulated)",
          S(dish="facets", slider="lentil")),
+        ("slider", "tangent dish, lens slider (articulated)", S(slider="lentil")),
         ("slider", "tangent dish, slider r_s 0.05 m", S(slider_radius=0.05)),
         ("step", "timestep 0.25 ms", S(timestep=2.5e-4)),
         ("step", "timestep 1 ms", S(timestep=1e-3)),
@@ -177,6 +180,61 @@ def measure_restitution(settings: me.MujocoSettings, v0: float = 0.3) -> float:
     return float(d.qvel[vz] / v0)
 
 
+def probe_sdf_bowl(*, radius: float = 1.2, zc: float = 1.0, r_s: float = 0.2,
+                   thickness: float = 0.1, pen: float = 1e-4) -> list[dict]:
+    """MuJoCo's SDF ``bowl`` plugin against a sphere slider: is its contact usable?
+
+    A shell of inner radius ``radius`` (the plugin's radius minus its half thickness) about
+    C0 = (0, 0, zc), cut at the rim; a sphere of radius ``r_s`` placed with its centre at
+    ``|q - C0| = zc + pen`` (``pen`` into the surface) at 8 plan positions. For each
+    (sdf_initpoints, sdf_iterations): contacts found, the angle between the contact normal
+    and the exact radial normal [deg], the error of the contact distance against ``-pen``
+    [m], and the time of one ``mj_forward`` [s].
+    """
+    xml = f"""
+    <mujoco>
+      <extension><plugin plugin="mujoco.sdf.bowl"><instance name="bowl">
+        <config key="height" value="{-math.sqrt((radius + thickness) ** 2 - 0.5 ** 2):.6f}"/>
+        <config key="radius" value="{radius + thickness:.6f}"/>
+        <config key="thickness" value="{thickness:.6f}"/>
+      </instance></plugin></extension>
+      <asset><mesh name="bowl"><plugin instance="bowl"/></mesh></asset>
+      <worldbody>
+        <geom type="sdf" name="dish" mesh="bowl" pos="0 0 {zc}"><plugin instance="bowl"/></geom>
+        <body name="base">
+          <joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>
+          <joint type="slide" axis="0 0 1"/>
+          <geom type="sphere" size="{r_s}" mass="1"/>
+        </body>
+      </worldbody>
+    </mujoco>"""
+    c0 = np.array([0.0, 0.0, zc])
+    out = []
+    for ip, it in ((40, 10), (8, 20), (1, 50)):
+        m = mujoco.MjModel.from_xml_string(xml)
+        m.opt.sdf_initpoints, m.opt.sdf_iterations = ip, it
+        d = mujoco.MjData(m)
+        found, ang, derr = 0, [], []
+        for x in np.linspace(-0.35, 0.35, 8):
+            y = 0.05
+            u = np.array([x, y, -math.sqrt(zc**2 - x * x - y * y)]) / zc
+            d.qpos[:] = c0 + (zc + pen) * u
+            mujoco.mj_forward(m, d)
+            if d.ncon:
+                found += 1
+                c = d.contact[0]
+                ang.append(math.degrees(math.acos(min(1.0, abs(float(c.frame[:3] @ u))))))
+                derr.append(c.dist + pen)
+        t0 = time.perf_counter()
+        for _ in range(200):
+            mujoco.mj_forward(m, d)
+        out.append({"initpoints": ip, "iterations": it, "found": found, "of": 8,
+                    "angle_deg_max": max(ang, default=math.nan),
+                    "dist_err_max": max(map(abs, derr), default=math.nan),
+                    "forward_s": (time.perf_counter() - t0) / 200})
+    return out
+
+
 # --- running the set -------------------------------------------------------------------------
 
 def _errors(case: Case, mj, ref) -> dict:
@@ -195,8 +253,14 @@ def run_setting(settings: me.MujocoSettings, case_list: list[Case], refs: dict) 
     for c in case_list:
         me.compile_model(c.structure, settings)  # compile outside the timing (cached)
         t0 = time.perf_counter()
-        mj = me.simulate(c.structure, c.motion, ub0=c.ub0, output_dt=0.005, settings=settings)
+        # output every 5 ms, or the next whole multiple of a coarser step (compare interpolates)
+        out_dt = settings.timestep * math.ceil(0.005 / settings.timestep - 1e-9)
+        mj = me.simulate(c.structure, c.motion, ub0=c.ub0, output_dt=out_dt, settings=settings)
         wall = time.perf_counter() - t0
+        if c.name == BENCH_CASE and mj.success:  # the real-time figure: best of two runs
+            t0 = time.perf_counter()
+            me.simulate(c.structure, c.motion, ub0=c.ub0, output_dt=out_dt, settings=settings)
+            wall = min(wall, time.perf_counter() - t0)
         row = {"case": c.name, "against": c.against, "wall_s": wall,
                "duration_s": c.motion.duration, "ok": mj.success, "message": mj.message,
                "contacts_mean": mj.params.get("mujoco_contacts_per_step_mean", math.nan),
@@ -217,7 +281,7 @@ def summarise(res: dict) -> dict:
     for r in rows:
         for k, v in r.get("errors", {}).items():
             worst[k] = max(worst.get(k, 0.0), abs(v))
-    bench = [r for r in rows if r["case"] == "corralitos xyz, T0 0.5 s"]
+    bench = [r for r in rows if r["case"] == BENCH_CASE]
     rt = (bench[0]["duration_s"] / bench[0]["wall_s"]) if bench and bench[0]["ok"] else math.nan
     n_checks = sum(len(r.get("errors", {})) for r in rows)
     n_pass = sum(
@@ -226,6 +290,8 @@ def summarise(res: dict) -> dict:
     return {
         "ok": ok, "worst": worst,
         "ratio": max((r["ratio"] for r in rows if "ratio" in r), default=math.inf)
+        if ok else math.inf,
+        "mean_ratio": float(np.mean([r["ratio"] for r in rows if "ratio" in r]))
         if ok else math.inf,
         "wall": sum(r["wall_s"] for r in rows), "rt": rt,
         "contacts": bench[0]["contacts_mean"] if bench else math.nan,
@@ -250,7 +316,7 @@ def eligible(sm: dict, res: dict) -> bool:
 def choose_default(table):
     """Issue 4's rule: the most accurate (smallest worst error/tolerance) eligible setting."""
     ok = [x for x in table if eligible(x[3], x[4])]  # (group, label, settings, summary, res)
-    return min(ok, key=lambda x: x[3]["ratio"]) if ok else None
+    return min(ok, key=lambda x: (round(x[3]["ratio"], 2), x[3]["mean_ratio"])) if ok else None
 
 
 # --- markdown --------------------------------------------------------------------------------
@@ -287,7 +353,7 @@ def _commit() -> str:
         return "unknown"
 
 
-def markdown(table, case_list, chosen, *, quick: bool, total_s: float) -> str:
+def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None) -> str:
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     L = [
         "# MuJoCo contact fidelity: settings against the reference solver",
@@ -304,7 +370,8 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float) -> str:
         "largest error over its `fps-mj validate` tolerance (|ub| 2 %, V 3 %, N 3 %, NRMSE "
         "5 %, uplift time 10 %, impact N 15 %): below 1 every check of the set passes. "
         "*wall* is the MuJoCo time of the whole set; *x RT* the real-time factor on "
-        "Corralitos xyz, T0 0.5 s (40 s of record), model compiled beforehand; *c/step* the "
+        "Corralitos xyz, T0 0.5 s (40 s of record; best of two runs, model compiled "
+        "beforehand); *c/step* the "
         "mean slider contacts per step there. *creep*: slip speed of a stuck slider under "
         "0.5 μW; *e*: restitution of a 0.3 m/s drop (target 0.9 ± 0.02).",
         "",
@@ -348,6 +415,21 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float) -> str:
                 L.append(f"| {r['case']} | {r['against']} | FAILED: {r['message']} | — | "
                          f"{r['wall_s']:.2f} | — | — |")
         L.append("")
+    if sdf:
+        L += ["## MuJoCo's SDF bowl (plugin `mujoco.sdf.bowl`), probed", "",
+              "Sphere slider (r_s 0.2 m) pressed 0.1 mm into a bowl of inner radius 1.2 m "
+              "(plugin thickness 0.1 m), at 8 plan positions out to 0.35 m; exact contact "
+              "normal radial, exact distance −0.1 mm.", "",
+              "| sdf_initpoints | sdf_iterations | contacts found | max normal error deg | "
+              "max distance error µm | mj_forward µs |", "|---|---|---|---|---|---|"]
+        for r in sdf:
+            L.append(f"| {r['initpoints']} | {r['iterations']} | {r['found']}/{r['of']} | "
+                     f"{r['angle_deg_max']:.3f} | {1e6 * r['dist_err_max']:.1f} | "
+                     f"{1e6 * r['forward_s']:.1f} |".replace("nan", "—"))
+        L += ["", "Not usable as a dish: the SDF collision (gradient descent from sampled "
+              "points) misses the contact or returns normals off by about 1° (a tangential "
+              "force error of about 0.017 N against μ N = 0.07 N) and distances off by tens "
+              "of µm against a 100 µm static deflection, at 30–150 µs per step.", ""]
     L += ["## Choice of the defaults", ""]
     if chosen is None:
         L.append(f"No setting reached {REAL_TIME_TARGET:.0f}x real time with all runs "
@@ -392,9 +474,10 @@ def main(argv=None) -> int:
         print(f"{label}: ok {sm['ok']}, worst/tol {sm['ratio']:.2f}, "
               f"{sm['n_pass']}/{sm['n_checks']} pass, x RT {sm['rt']:.0f}, "
               f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-    chosen = choose_default([(g, lab, st, sm, res) for g, lab, st, sm, res in table])
+    chosen = choose_default(table)
+    sdf = None if args.quick else probe_sdf_bowl()
     md = markdown(table, case_list, chosen, quick=args.quick,
-                  total_s=time.perf_counter() - t_all)
+                  total_s=time.perf_counter() - t_all, sdf=sdf)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(md)

@@ -1,9 +1,23 @@
 """The MuJoCo engine: a structure on an FPS bearing, simulated with MuJoCo's soft contact.
 
 MuJoCo has no force law specific to friction pendulum bearings. The bearing is geometry — a
-concave spherical dish built from convex prisms (:mod:`fps_mj.mujoco_dish`) and a slider — and
-MuJoCo's contact (elliptic friction cone, soft normal constraint) does the rest: sliding,
-sticking, normal-force variation, uplift and impact.
+concave spherical dish and a slider — and MuJoCo's contact (elliptic friction cone, soft
+normal constraint) does the rest: sliding, sticking, normal-force variation, uplift and impact.
+
+The dish (:mod:`fps_mj.mujoco_dish`, ``MujocoSettings.dish``):
+
+- ``"tangent"`` (default): the exact sphere, represented at the slider by its tangent plane at
+  the surface point nearest the slider. The plane sits on a mocap body that the stepping loop
+  moves to that point before every step (every collision); a mocap body has zero velocity,
+  so the contact's slip velocity is the slider's velocity relative to the ground, as for a
+  fixed dish. One contact, with the sphere's exact normal and the exact distance
+  ``R - |q - C0|``: no facet kinks. The loop is compiled (numba) and calls MuJoCo's
+  ``mj_step`` through its C API, so it costs about what :func:`mujoco.rollout` does.
+- ``"facets"``: one thin convex prism per triangular facet of a tessellated cap, stepped with
+  :func:`mujoco.rollout`. Each facet edge is a kink of the pivot path that kicks the stiff,
+  lightly damped contact, and a slider near an edge or vertex touches several facets whose
+  springs add: N rings (docs/fidelity.md measures it).
+- ``"hfield"``: a height field of the cap (the same two effects, on a square grid).
 
 Model (PHYSICS.md §1, the paper's Fig. 2a), z up, ground frame:
 
@@ -19,10 +33,11 @@ Model (PHYSICS.md §1, the paper's Fig. 2a), z up, ground frame:
   z spring's reference is shifted so that ``qpos = 0`` is the gravity-loaded static position.
   ``T0 = 0`` (rigid): no superstructure body; the base carries ``m_s + m_b``.
 - Ground motion: a uniform inertial field, every body receiving ``-m a_g(t)`` at its centre of
-  mass (``xfrc_applied`` fed per step through :func:`mujoco.rollout.rollout`). The dish does
-  not move, so the slip velocity is the slider's velocity relative to the ground.
+  mass (``xfrc_applied`` written per step by the stepping loop, or fed to
+  :func:`mujoco.rollout.rollout`). The dish's surface does not move (the tangent plane's body
+  has zero velocity), so the slip velocity is the slider's velocity relative to the ground.
 
-Contact mapping (derived here, measured in ``tests/test_mujoco_contact.py``). For one active
+Contact mapping (derived here, measured in ``tests/test_mujoco_engine.py``). For one active
 constraint row MuJoCo solves ``a1 = (1 - d) a0 + d a_ref`` with impedance ``d`` and
 ``a_ref = -B v - K d r`` (r: signed distance, v: its rate). Given ``solref = (-k_s, -b_s)`` and
 a constant impedance ``solimp = (d, d, ...)``, MuJoCo uses ``K = k_s / d^2`` and ``B = b_s / d``.
@@ -40,7 +55,17 @@ so the static deflection under ``W`` is exactly ``W / k_v`` and the contact freq
 ratio are those of the physical element to ``O(d)`` (``d = 0.01``: 0.5 %). A small ``d`` also
 makes simultaneous contacts (facet edges) act as independent springs, and keeps the solve well
 conditioned. The friction rows share the regularisation, scaled by ``1 / impratio``; a stuck
-slider creeps at about ``F_t / (impratio c_v)`` unless noslip iterations remove it.
+slider creeps at about ``F_t / (impratio c_v)`` (measured: 1.64 um/s at 0.5 mu W with the
+default impratio 1e4, 1.5 mm/s at impratio 10). Noslip iterations do not change it with the
+elliptic cone (measured to 4 digits for 10 and 100 iterations, noslip_tolerance 0, with this
+mapping and with MuJoCo's default solref/solimp): the creep is a steady velocity at zero
+tangential acceleration, and the noslip pass, which re-solves the friction rows without
+regularisation for this step's acceleration, returns the same friction force F_t; with a
+pyramidal cone it does cut the creep (7x at impratio 10). A large impratio is what removes it.
+
+Events: stick/slip from the slip speed crossing ``stick_speed``, liftoff/impact from the loss
+and return of contact, each located by linear interpolation between the two steps that
+bracket it (``_Accumulator._events``).
 
 Outputs follow :class:`fps_mj.results.SimulationResult`; peaks are taken at every step.
 A run with any MuJoCo warning, a NaN in the state, or a slider that leaves the dish is FAILED.
@@ -72,8 +97,15 @@ _INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
 _SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "CG": mujoco.mjtSolver.mjSOL_CG,
             "PGS": mujoco.mjtSolver.mjSOL_PGS}
 #: Contact slots reported per step by the contact sensor (more contacts fail the run): a
-#: faceted or height-field dish touches several pieces at once; the tangent plane one.
-_CONTACT_SLOTS = {"tangent": 4, "facets": 24, "hfield": 24}
+#: faceted or height-field dish touches several pieces at once, a lens several vertices; a
+#: sphere on the tangent plane touches it once.
+_CONTACT_SLOTS_MANY = 24
+_CONTACT_SLOTS_ONE = 4
+
+
+def _contact_slots(settings: "MujocoSettings") -> int:
+    one = settings.dish == "tangent" and settings.slider == "sphere"
+    return _CONTACT_SLOTS_ONE if one else _CONTACT_SLOTS_MANY
 #: Distance kept between the contact point and the dish rim [m].
 _RIM_MARGIN = 0.02
 #: Values per contact slot of the sensor: found, force (3, contact frame), dist, normal, tangent.
@@ -149,9 +181,6 @@ class MujocoSettings:
             raise ValueError(f"dish must be one of {_DISHES}, got {self.dish!r}")
         if self.slider not in _SLIDERS:
             raise ValueError(f"slider must be one of {_SLIDERS}, got {self.slider!r}")
-        if self.dish == "tangent" and self.slider != "sphere":
-            raise ValueError(f"dish 'tangent' needs slider 'sphere' (its distance to the plane "
-                             f"is its distance to the sphere), got slider {self.slider!r}")
         for name in ("facet_size", "plan_radius"):
             if getattr(self, name) is not None:
                 _check_positive_setting(name, getattr(self, name))
@@ -272,6 +301,9 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     opt.tolerance = settings.tolerance
     # a diverging run must show up as NaN / warnings, never be reset silently
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    # one body chain, one island: island discovery costs ~11 % of a step and changes nothing
+    # (Corralitos xyz peaks identical to all digits, measured)
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
     spec.stat.extent = 2.0 * R
     spec.stat.center = [0.0, 0.0, 0.5 * R]
 
@@ -379,7 +411,7 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     s.objname = "slider"
     # intprm = (data fields, reduction, slots): fields found(1) force(2) dist(8) normal(32)
     # tangent(64); reduction 1 = the slots hold the contacts of smallest distance
-    s.intprm = [1 | 2 | 8 | 32 | 64, 1, _CONTACT_SLOTS[settings.dish]]
+    s.intprm = [1 | 2 | 8 | 32 | 64, 1, _contact_slots(settings)]
     return spec
 
 
@@ -552,8 +584,7 @@ def _tangent_kernel():
 class _TangentStepper:
     """Steps the tangent-plane model in ``d`` itself, moving the plane before every step."""
 
-    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices,
-                 structure: Structure):
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices):
         if m.nu or m.na or mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS) != (
                 1 + m.nq + m.nv):
             raise RuntimeError("the tangent-plane stepper expects a model without actuators")
@@ -677,7 +708,7 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
     status, message = Status.SUCCESS, "ok"
     k0 = 0
     last = None
-    stepper = (_TangentStepper(m, d, idx, structure) if idx.dish_mocap >= 0
+    stepper = (_TangentStepper(m, d, idx) if idx.dish_mocap >= 0
                else _RolloutStepper(m, d))
     with stepper:
         while k0 < nstep:
@@ -705,10 +736,10 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
                 message = (f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
                            f"capacity {capacity:.3f} m (plan radius {plan!r} m)")
                 break
-            if acc.max_found >= _CONTACT_SLOTS[settings.dish]:
+            if acc.max_found >= _contact_slots(settings):
                 status = Status.FAILED
                 message = (f"{acc.max_found} simultaneous slider contacts: the contact sensor "
-                           f"reports at most {_CONTACT_SLOTS[settings.dish] - 1} reliably")
+                           f"reports at most {_contact_slots(settings) - 1} reliably")
                 break
             state0 = st[-1].copy()
             k0 += n

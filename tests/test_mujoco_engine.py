@@ -109,12 +109,55 @@ def test_static_deflection_is_W_over_kv():
     assert measure_static_deflection() == pytest.approx(1.0, abs=0.02)
 
 
-def test_drop_restitution_is_e():
-    # issue 3: within +-0.02 of e. The impact speed (5 cm/s, peak penetration v0/w = 0.16 mm)
-    # keeps the slider below R theta_n^2 / 2 = 0.18 mm, where the three neighbouring facets'
-    # planes are reached (theta_n = h / (sqrt(3) (R + r_s))); deeper impacts engage them, adding
-    # their springs and dashpots, and restitution drops (a facet artefact, reported in issue 3).
-    assert measure_restitution(v0=0.05) == pytest.approx(RIGID.e, abs=0.02)
+@pytest.mark.parametrize("v0", [0.05, 0.3, 1.0])
+def test_drop_restitution_is_e(v0):
+    # issue 3: within +-0.02 of e, from a gentle touch (5 cm/s) to the impact speeds of the
+    # uplift pulses (~1 m/s): the tangent-plane dish is one contact at every depth
+    assert measure_restitution(v0=v0) == pytest.approx(RIGID.e, abs=0.02)
+
+
+def test_facet_dish_static_deflection_and_gentle_restitution():
+    # the faceted alternative keeps the mapping at rest and for impacts shallower than the
+    # depth R theta_n^2 / 2 = 0.18 mm where the neighbouring facets' planes are reached
+    # (theta_n = h / (sqrt(3) (R + r_s))); deeper ones add those facets' springs (docs/fidelity.md)
+    facets = me.MujocoSettings(dish="facets")
+    assert measure_static_deflection(settings=facets) == pytest.approx(1.0, abs=0.02)  # issue 3
+    assert measure_restitution(settings=facets, v0=0.05) == pytest.approx(RIGID.e, abs=0.02)
+
+
+@pytest.mark.parametrize("ub", [(0.0, 0.0), (0.13, 0.0), (-0.21, 0.17), (0.05, -0.33)])
+def test_tangent_plane_distance_is_the_distance_to_the_sphere(ub):
+    # the plane's contact distance equals the pivot's distance to the pivot sphere, R - |q - C0|
+    # (rounding only: 1e-12 m on metres)
+    s = Structure()
+    m = me.compile_model(s, me.MujocoSettings())
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, s.rigid)
+    c0 = np.array([0.0, 0.0, s.R])
+    for pen in (20e-6, 100e-6):
+        x, y = ub
+        u = np.array([x, y, -math.sqrt(s.R**2 - x * x - y * y)]) / s.R
+        d.qpos[:] = m.qpos0
+        d.qpos[idx.base_q] = c0 + (s.R + pen) * u
+        me._place_dish(m, d, idx)
+        mujoco.mj_forward(m, d)
+        assert d.ncon == 1
+        assert d.contact[0].dist == pytest.approx(-pen, abs=1e-12)
+        # normal radial (its sign follows MuJoCo's geom order)
+        assert abs(float(d.contact[0].frame[:3] @ u)) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_hfield_initial_gap_comes_from_mujoco_collision():
+    # mj_geomDistance misreports height fields; the start must still be pressed in by W / k_v
+    # (to 1 um: the fixed-point iteration of _initial_state converges to rounding)
+    s = RIGID
+    m = me.compile_model(s, me.MujocoSettings(dish="hfield", facet_size=0.02,
+                                              slider_radius=0.05))
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, True)
+    me._initial_state(m, d, s, idx, 0.1)
+    dmin = min(d.contact[i].dist for i in range(d.ncon))
+    assert dmin == pytest.approx(-s.W * math.sqrt(1 - 0.1**2) / s.kv_eff, abs=1e-6)
 
 
 # --- free vibration against the exact rigid pendulum with friction (PHYSICS.md §7) ----------
@@ -164,6 +207,22 @@ def test_breakaway_at_mu_W():
     assert measure_breakaway() == pytest.approx(1.0, abs=0.03)
 
 
+def test_breakaway_slip_event_at_mu_W():
+    # the located slip event (speed crossing stick_speed) of the slow ramp: within issue 3's
+    # 3 % of mu W, plus the ramp time to reach stick_speed after breakaway, rate (t-t_b)^2/2
+    mu, T, dt = 0.07, 3.0, 0.005
+    t = np.arange(int(T / dt) + 1) * dt
+    rate = 1.5 * mu * G / T
+    a = np.zeros((t.size, 3))
+    a[:, 0] = rate * t
+    r = me.simulate(Structure(T0=0.0, mu=mu), _motion(a, dt), output_dt=0.005)
+    assert r.success, r.message
+    slips = [e for e in r.events if e["kind"] == "slip"]
+    assert slips and set(slips[0]) >= {"t", "kind", "ub_x", "ub_y"}
+    t_b = slips[-1]["t"] - math.sqrt(2 * me.MujocoSettings().stick_speed / rate)
+    assert rate * t_b / (mu * G) == pytest.approx(1.0, abs=0.03)
+
+
 def measure_creep(settings=None, mu=0.07, T=2.0):
     """Slip speed of a base held by friction under 0.5 mu W of lateral demand [m/s]."""
     s = Structure(T0=0.0, mu=mu)
@@ -199,6 +258,10 @@ def measure_sliding_friction(settings=None):
     speed = np.linalg.norm(r.vb, axis=1)
     sel = (r.phase == int(Phase.SLIP)) & (speed > 0.02) & (r.t > 0.5)
     ratio = np.linalg.norm(r.f_mu[sel], axis=1) / (s.mu * r.N[sel])
+    # direction: the friction force opposes the slip velocity relative to the (fixed) dish
+    cos = (r.f_mu[sel] * r.vb[sel]).sum(axis=1) / (
+        np.linalg.norm(r.f_mu[sel], axis=1) * np.linalg.norm(r.vb[sel], axis=1))
+    measure_sliding_friction.cos = cos
     return ratio, np.ptp(r.ub[sel, 1])
 
 
@@ -207,6 +270,9 @@ def test_sliding_2d_friction_is_mu_N():
     assert ratio.size > 100 and y_span > 0.01  # really 2-D
     # issue 3: |F_mu| = mu N within 2 %
     np.testing.assert_allclose(ratio, 1.0, atol=0.02)
+    # opposite the slip velocity: the moving tangent plane has zero velocity, so the contact
+    # sees the slider's velocity relative to the ground (issue 3, point 5); within 0.5 degree
+    assert measure_sliding_friction.cos.max() < -math.cos(math.radians(0.5))
 
 
 # --- uplift and impact -----------------------------------------------------------------------
@@ -263,6 +329,12 @@ def test_uplift_flight_and_impact():
     assert r.peaks["uplift_s"] > 0
     # the landing impact exceeds the weight
     assert r.N[r.t > u["t2_mj"]].max() > u["W"]
+    # located events: the first liftoff and impact within issue 3's 5 % of the flight time of
+    # the closed form
+    ev = {k: [e["t"] for e in r.events if e["kind"] == k] for k in ("liftoff", "impact")}
+    assert ev["liftoff"] and ev["impact"]
+    assert ev["liftoff"][0] == pytest.approx(u["t1"], abs=0.05 * (u["t2"] - u["t1"]))
+    assert ev["impact"][0] == pytest.approx(u["t2"], abs=0.05 * (u["t2"] - u["t1"]))
 
 
 # --- divergence is an error ------------------------------------------------------------------
