@@ -99,16 +99,25 @@ def run_engine(engine: str, case: str, structure: Structure, motion, *, ub0: flo
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .results import write_result
 
-    structure = structure_from_args(args)
-    motion = motion_from_args(args)
-    t0 = time.perf_counter()
-    result = run_engine(args.engine, args.case, structure, motion, ub0=args.ub0,
-                        output_dt=args.output_dt)
-    write_result(result, args.out, record=args.record, components=args.components)
+    recorder = None
     if args.rrd:
-        from viz import recording
+        # the logger process imports rerun on the other core while this one solves
+        from viz.background import BackgroundRecorder
 
-        recording.save_single(result, structure, args.rrd)
+        recorder = BackgroundRecorder(args.rrd)
+    try:
+        structure = structure_from_args(args)
+        motion = motion_from_args(args)
+        t0 = time.perf_counter()
+        result = run_engine(args.engine, args.case, structure, motion, ub0=args.ub0,
+                            output_dt=args.output_dt)
+        write_result(result, args.out, record=args.record, components=args.components)
+    except BaseException:
+        if recorder:
+            recorder.cancel()
+        raise
+    if recorder:
+        recorder.save(result, structure)
     if not result.success:
         print(f"fps-mj simulate: {result.message}", file=sys.stderr)
         return 2
