@@ -346,14 +346,18 @@ def _commit() -> str:
         root = Path(__file__).resolve().parents[1]
         h = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
                            capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--", "fps_mj", "benchmarks"],
+        mine = ["fps_mj/mujoco_engine.py", "fps_mj/mujoco_dish.py", "fps_mj/compare.py",
+                "fps_mj/validate.py", "reference_solver", "benchmarks/fidelity_table.py"]
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", *mine],
                                cwd=root, capture_output=True, text=True).stdout.strip()
-        return h + (" (with uncommitted changes in fps_mj/ or benchmarks/)" if dirty else "")
+        return h + (" (with uncommitted changes to the engine, reference or this script)"
+                    if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
 
 
-def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None) -> str:
+def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
+             floor=None) -> str:
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     L = [
         "# MuJoCo contact fidelity: settings against the reference solver",
@@ -392,6 +396,15 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None)
             f"{sm['rt']:.0f} | {sm['contacts']:.2f} | {1e6 * res['creep']:.3g} | "
             f"{res['restitution']:.3f} |".replace("| nan |", "| — |").replace("| inf |",
                                                                              "| — |"))
+    if floor:
+        w = {}
+        for e in floor.values():
+            for k, v in (e or {}).items():
+                w[k] = max(w.get(k, 0.0), abs(v))
+        L.append(f"| for scale | reference gap model (k_v, e) instead of MuJoCo | — | "
+                 f"{_pct(w.get('ub_peak'))} | {_pct(w.get('V_peak'))} | "
+                 f"{_pct(w.get('N_max'))} | {_pct(w.get('ub_nrmse'))} | — | — | — | — | — | "
+                 f"— | — | — | — |")
     failed = [(label, sm["failed"]) for _g, label, _s, sm, _r in table if sm["failed"]]
     if failed:
         L += ["", "Failed runs:", ""]
@@ -404,16 +417,20 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None)
                 or label.startswith("facets h 0.04 R (previous")):
             continue
         L += [f"### {label}", "",
-              "| scenario | vs | errors % | worst/tol | wall s | steps | c/step |",
-              "|---|---|---|---|---|---|---|"]
+              "| scenario | vs | errors % | worst/tol | wall s | steps | c/step | "
+              "gap model vs IV, % |",
+              "|---|---|---|---|---|---|---|---|"]
         for r in res["rows"]:
+            fl = (floor or {}).get(r["case"])
+            fl = ", ".join(f"{k} {100 * v:+.2f}" for k, v in fl.items()) if fl else "—"
             if r["ok"]:
                 errs = ", ".join(f"{k} {100 * v:+.2f}" for k, v in r["errors"].items())
                 L.append(f"| {r['case']} | {r['against']} | {errs} | {r['ratio']:.2f} | "
-                         f"{r['wall_s']:.2f} | {r['nstep']} | {r['contacts_mean']:.2f} |")
+                         f"{r['wall_s']:.2f} | {r['nstep']} | {r['contacts_mean']:.2f} | "
+                         f"{fl} |")
             else:
                 L.append(f"| {r['case']} | {r['against']} | FAILED: {r['message']} | — | "
-                         f"{r['wall_s']:.2f} | — | — |")
+                         f"{r['wall_s']:.2f} | — | — | {fl} |")
         L.append("")
     if sdf:
         L += ["## MuJoCo's SDF bowl (plugin `mujoco.sdf.bowl`), probed", "",
@@ -462,6 +479,14 @@ def main(argv=None) -> int:
         if not refs[c.name].success:
             print(f"reference failed on {c.name}: {refs[c.name].message}", file=sys.stderr)
             return 2
+    # the physical gap model (k_v, e) against case IV: what any contact of stiffness k_v differs
+    # from the rigid constraint by, whatever its numerics (a floor for MuJoCo's errors vs IV)
+    floor = {}
+    for c in case_list:
+        if c.against == "IV":
+            g = reference_solver.simulate(c.structure, c.motion, case="physical", ub0=c.ub0,
+                                          output_dt=0.005)
+            floor[c.name] = _errors(c, g, refs[c.name]) if g.success else None
     me.simulate(Structure(), gm.free(0.01))  # JIT of the stepping loop, outside the timings
     table = []
     for group, label, st in settings_list(args.quick):
@@ -477,7 +502,7 @@ def main(argv=None) -> int:
     chosen = choose_default(table)
     sdf = None if args.quick else probe_sdf_bowl()
     md = markdown(table, case_list, chosen, quick=args.quick,
-                  total_s=time.perf_counter() - t_all, sdf=sdf)
+                  total_s=time.perf_counter() - t_all, sdf=sdf, floor=floor)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(md)
