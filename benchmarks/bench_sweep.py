@@ -21,7 +21,8 @@ results table and the plots are all included. Runs/s is runs / that wall time. S
 ratios of wall times measured in this session, on this machine; with ``--repeat`` the 1-worker
 and N-worker sweeps alternate and the medians are compared, so that a change in the load of a
 shared machine hits both alike. "CPU share" is the runs' thread CPU time over their wall time:
-1.0 when each worker had a core to itself, less when the cores were shared.
+1.0 when each worker had a core to itself, less when the cores were shared. The machine check
+first measures how many cores N busy processes get together (1 s), which bounds the speed-up.
 """
 
 from __future__ import annotations
@@ -87,6 +88,22 @@ def _load() -> str:
         return "?"
 
 
+def _spin(seconds: float) -> float:
+    t0, c0 = time.perf_counter(), time.thread_time()
+    while time.perf_counter() - t0 < seconds:
+        pass
+    return (time.thread_time() - c0) / (time.perf_counter() - t0)
+
+
+def machine_parallelism(n: int, seconds: float = 1.0) -> float:
+    """How many cores n busy processes actually get together (n on n free cores): the
+    ceiling of any 1 -> n speed-up measured now."""
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(n) as pool:
+        return sum(pool.map(_spin, [seconds] * n))
+
+
 def speedup(name: str, root: Path, *, records: str, engines: str, cases: str | None, n: int,
             repeat: int) -> None:
     """1 worker against n workers, alternating, ``repeat`` times each; medians compared."""
@@ -120,6 +137,9 @@ def main() -> None:
     root.mkdir(parents=True, exist_ok=True)
     n = args.workers
     print(f"machine: {os.cpu_count()} cores; sweep: {RECORDS} x T0 = {T0} (xyz, full length)")
+    if n > 1:
+        print(f"machine check: {n} busy processes get {machine_parallelism(n):.2f} cores "
+              f"together now (the ceiling of a 1 -> {n} worker speed-up)")
 
     ref_n = sweep(root / f"reference_{n}w", records=RECORDS, engines="reference", cases="I,IV",
                   workers=n)
