@@ -146,8 +146,9 @@ def measure_creep(settings: me.MujocoSettings, mu: float = 0.07, T: float = 2.0)
     t = np.arange(int(T / dt) + 1) * dt
     a = np.zeros((t.size, 3))
     a[:, 0] = 0.5 * mu * G * np.minimum(t / 0.2, 1.0)
+    out_dt = settings.timestep * math.ceil(0.005 / settings.timestep - 1e-9)
     r = me.simulate(s, gm.GroundMotion(dt=dt, accel=a, event="creep", station="synthetic"),
-                    settings=settings, output_dt=0.005)
+                    settings=settings, output_dt=out_dt)
     if not r.success:
         return math.nan
     late = r.t >= T / 2
@@ -468,7 +469,16 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="markdown file to write (default: print)")
     p.add_argument("--only", nargs="*", default=None,
                    help="run only the settings whose label contains one of these strings")
+    p.add_argument("--cache", default=None,
+                   help="pickle file of per-setting results, reused for a setting when the "
+                        "commit, the scenario set and the settings are the same")
     args = p.parse_args(argv)
+    import pickle
+
+    cache = {}
+    if args.cache and Path(args.cache).exists():
+        cache = pickle.loads(Path(args.cache).read_bytes())
+    commit = _commit()
 
     t_all = time.perf_counter()
     case_list = cases(args.quick)
@@ -493,7 +503,14 @@ def main(argv=None) -> int:
         if args.only and not any(o in label for o in args.only):
             continue
         t0 = time.perf_counter()
-        res = run_setting(st, case_list, refs)
+        key = (commit, args.quick, label, repr(st))
+        if key in cache and "uncommitted" not in commit:
+            res = cache[key]
+        else:
+            res = run_setting(st, case_list, refs)
+            cache[key] = res
+            if args.cache:
+                Path(args.cache).write_bytes(pickle.dumps(cache))
         sm = summarise(res)
         table.append((group, label, st, sm, res))
         print(f"{label}: ok {sm['ok']}, worst/tol {sm['ratio']:.2f}, "
