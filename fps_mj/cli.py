@@ -99,25 +99,16 @@ def run_engine(engine: str, case: str, structure: Structure, motion, *, ub0: flo
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .results import write_result
 
-    recorder = None
+    structure = structure_from_args(args)
+    motion = motion_from_args(args)
+    t0 = time.perf_counter()
+    result = run_engine(args.engine, args.case, structure, motion, ub0=args.ub0,
+                        output_dt=args.output_dt)
+    write_result(result, args.out, record=args.record, components=args.components)
     if args.rrd:
-        # the logger process imports rerun on the other core while this one solves
-        from viz.background import BackgroundRecorder
+        from viz import recording
 
-        recorder = BackgroundRecorder(args.rrd)
-    try:
-        structure = structure_from_args(args)
-        motion = motion_from_args(args)
-        t0 = time.perf_counter()
-        result = run_engine(args.engine, args.case, structure, motion, ub0=args.ub0,
-                            output_dt=args.output_dt)
-        write_result(result, args.out, record=args.record, components=args.components)
-    except BaseException:
-        if recorder:
-            recorder.cancel()
-        raise
-    if recorder:
-        recorder.save(result, structure)
+        recording.save_single(result, structure, args.rrd)
     if not result.success:
         print(f"fps-mj simulate: {result.message}", file=sys.stderr)
         return 2
