@@ -96,7 +96,7 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
     S = me.MujocoSettings
     full = [
         ("default", "tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, "
-                    "impratio 1e4", S()),
+                    "impratio 1e4, friction relaxation 1 step", S()),
         ("dish", "facets h 0.04 R (previous default)", S(dish="facets")),
         ("dish", "facets h 0.02 R", S(dish="facets", facet_size=0.02)),
         ("dish", "facets h 0.04 R, slider r_s 0.05 m", S(dish="facets", slider_radius=0.05)),
@@ -118,12 +118,17 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
         ("solver", "CG", S(solver="CG")),
         ("solver", "Newton, 3 iterations, tol 1e-6", S(iterations=3, tolerance=1e-6)),
         ("solref", "impedance d 0.001", S(impedance=0.001)),
+        ("solref", "impedance d 0.03", S(impedance=0.03)),
         ("solref", "impedance d 0.1", S(impedance=0.1)),
+        ("solref", "impedance d 0.2", S(impedance=0.2)),
         ("solref", "impedance d 0.5", S(impedance=0.5)),
         ("solref", "MuJoCo default solref (0.02, 1), solimp (0.9, 0.95, 0.001, 0.5, 2)",
          S(solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0))),
         ("solref", "derived solref, solimp width shaping (0.01, 0.1, 0.001, 0.5, 2)",
          S(solimp=(0.01, 0.1, 0.001, 0.5, 2.0))),
+        ("friction", "friction rows share the normal's B (MuJoCo's default; previous)",
+         S(friction_relaxation_steps=None)),
+        ("friction", "friction relaxation over 2 steps", S(friction_relaxation_steps=2.0)),
         ("friction", "impratio 1", S(impratio=1.0)),
         ("friction", "impratio 10", S(impratio=10.0)),
         ("friction", "impratio 100", S(impratio=100.0)),
@@ -131,7 +136,8 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
         ("friction", "impratio 1e4, noslip 10", S(noslip_iterations=10)),
     ]
     if quick:
-        keep = {"tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, impratio 1e4",
+        keep = {"tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, impratio 1e4, "
+                "friction relaxation 1 step",
                 "facets h 0.04 R (previous default)", "timestep 1 ms", "impratio 10"}
         return [x for x in full if x[1] in keep]
     return full
@@ -415,7 +421,8 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
     L += ["", "## Per scenario", ""]
     for group, label, _s, sm, res in table:
         if not (group == "default" or (chosen is not None and label == chosen[1])
-                or label.startswith("facets h 0.04 R (previous")):
+                or label.startswith("facets h 0.04 R (previous")
+                or label.startswith("friction rows share")):
             continue
         L += [f"### {label}", "",
               "| scenario | vs | errors % | worst/tol | wall s | steps | c/step | "

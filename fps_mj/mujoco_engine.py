@@ -139,6 +139,11 @@ class MujocoSettings:
         Ratio of friction to normal constraint impedance [-].
     noslip_iterations : int
         Noslip solver iterations (removes creep of stuck contacts) [-].
+    friction_relaxation_steps : float or None
+        Tangent dish only: steps over which the friction rows' reference acceleration
+        ``-B_f v`` takes out the slip velocity of a stuck contact, ``B_f * timestep =
+        1 / steps`` (through an explicit contact pair's ``solreffriction``); 1 is deadbeat.
+        None: MuJoCo's default, the friction rows share the normal's ``B = b_s / d`` [-].
     integrator : {"Euler", "implicitfast", "implicit", "RK4"}
         MuJoCo integrator.
     solver : {"Newton", "CG", "PGS"}
@@ -166,6 +171,7 @@ class MujocoSettings:
     impedance: float = 0.01
     impratio: float = 1.0e4
     noslip_iterations: int = 0
+    friction_relaxation_steps: float | None = 1.0
     integrator: str = "Euler"
     solver: str = "Newton"
     solref: tuple | None = None
@@ -200,6 +206,8 @@ class MujocoSettings:
                 raise ValueError(f"{name} must be None or a tuple of {size} finite numbers, "
                                  f"got {v!r}")
         _check_positive_setting("stick_speed", self.stick_speed)
+        if self.friction_relaxation_steps is not None:
+            _check_positive_setting("friction_relaxation_steps", self.friction_relaxation_steps)
         for name in ("noslip_iterations", "iterations", "chunk_steps"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < (0 if name == "noslip_iterations" else 1):
@@ -257,9 +265,12 @@ def contact_parameters(structure: Structure, settings: MujocoSettings) -> dict:
     b_s = (1 - d) * cv / m
     # constant impedance: dmin = dmax = d, so width, midpoint and power do not matter
     solref = (-k_s, -b_s) if settings.solref is None else tuple(settings.solref)
+    # friction rows (tangent dish): B_f = b_f / d, B_f * timestep = 1 / friction_relaxation_steps
+    n_f = settings.friction_relaxation_steps
+    b_f = d / (n_f * settings.timestep) if n_f is not None else math.nan
     solimp = (d, d, 1.0e-3, 0.5, 2.0) if settings.solimp is None else tuple(settings.solimp)
     return {"solref": solref, "solimp": solimp, "kv": kv, "cv": cv,
-            "m_eff": m, "k_s": k_s, "b_s": b_s, "derived": settings.solref is None
+            "m_eff": m, "k_s": k_s, "b_s": b_s, "b_f": b_f, "derived": settings.solref is None
             and settings.solimp is None}
 
 
@@ -403,6 +414,25 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
         col.size = [0.02 * R, 0.0, 0.0]
         col.mass = 0.0
         col.rgba = [0.5, 0.5, 0.5, 0.5]
+
+    if settings.dish == "tangent" and settings.friction_relaxation_steps is not None:
+        # one explicit slider-dish pair (the automatic one excluded) so that the friction rows
+        # get their own reference: B_f = b_f / d with B_f * timestep = 1 / steps. MuJoCo
+        # otherwise gives them the normal's B = b_s / d, whose B * timestep = 6 at the
+        # defaults: an explicit velocity update (1 - B dt) v that overshoots and alternates
+        # while stuck, the 1.5 % NRMSE of ub at 0.5 ms in docs/fidelity.md
+        excl = spec.add_exclude()
+        excl.bodyname1 = "dish"
+        excl.bodyname2 = "base" if settings.slider == "sphere" else "slider"
+        pair = spec.add_pair()
+        pair.name = "slider_dish"
+        pair.geomname1 = "dish"
+        pair.geomname2 = "slider"
+        pair.condim = 3
+        pair.friction = [structure.mu, structure.mu, 0.0, 0.0, 0.0]
+        pair.solref = list(cp["solref"])
+        pair.solimp = list(cp["solimp"])
+        pair.solreffriction = [0.0, -cp["b_f"]]
 
     s = spec.add_sensor()
     s.name = "slider_contact"
@@ -627,13 +657,17 @@ def _slider_gap(m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices) -> float:
     """
     g = idx.slider_geom
     margin = float(m.geom_margin[g])
+    pairs = [i for i in range(m.npair) if g in (m.pair_geom1[i], m.pair_geom2[i])]
+    pair_margin = m.pair_margin[pairs].copy()
     m.geom_margin[g] = 0.005
+    m.pair_margin[pairs] = 0.005  # explicit pairs carry their own margin
     try:
         mujoco.mj_forward(m, d)
         dists = [d.contact[i].dist for i in range(d.ncon)
                  if g in (d.contact[i].geom1, d.contact[i].geom2)]
     finally:
         m.geom_margin[g] = margin
+        m.pair_margin[pairs] = pair_margin
     if not dists:
         raise RuntimeError("no dish geometry within 5 mm of the slider")
     return float(min(dists))

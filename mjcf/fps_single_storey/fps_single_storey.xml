@@ -2,7 +2,7 @@
   <compiler angle="radian"/>
 
   <option timestep="0.0005" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
-    <flag autoreset="disable"/>
+    <flag autoreset="disable" island="disable"/>
   </option>
 
   <statistic extent="2" center="0 0 0.5"/>
@@ -42,6 +42,11 @@
       </body>
     </body>
   </worldbody>
+
+  <contact>
+    <pair geom1="dish" geom2="slider" name="slider_dish" friction="0.07 0.07 0 0 0" solref="-582714 -124.72" solreffriction="0 -20" solimp="0.01 0.01"/>
+    <exclude body1="dish" body2="base"/>
+  </contact>
 
   <sensor>
     <contact geom1="slider" num="4" data="found force dist normal tangent" reduce="mindist" name="slider_contact"/>
