@@ -418,9 +418,10 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     if settings.dish == "tangent" and settings.friction_relaxation_steps is not None:
         # one explicit slider-dish pair (the automatic one excluded) so that the friction rows
         # get their own reference: B_f = b_f / d with B_f * timestep = 1 / steps. MuJoCo
-        # otherwise gives them the normal's B = b_s / d, whose B * timestep = 6 at the
-        # defaults: an explicit velocity update (1 - B dt) v that overshoots and alternates
-        # while stuck, the 1.5 % NRMSE of ub at 0.5 ms in docs/fidelity.md
+        # otherwise gives them the normal's B = b_s / d, whose B * timestep is 6.2 for the
+        # paper's structure (m = m_b; 1.04 when rigid, m = m_s + m_b; read from efc_KBIP): an
+        # explicit velocity update (1 - B dt) v that overshoots and alternates while stuck,
+        # the 1.56 % NRMSE of ub at 0.5 ms in docs/fidelity.md (0.11 % with B_f dt = 1)
         excl = spec.add_exclude()
         excl.bodyname1 = "dish"
         excl.bodyname2 = "base" if settings.slider == "sphere" else "slider"

@@ -149,7 +149,7 @@ def test_tangent_plane_distance_is_the_distance_to_the_sphere(ub):
 
 def test_hfield_initial_gap_comes_from_mujoco_collision():
     # mj_geomDistance misreports height fields; the start must still be pressed in by W / k_v
-    # (to 1 um: the fixed-point iteration of _initial_state converges to rounding)
+    # (to 1 um, 1 % of the 0.1 mm static deflection: issue 3's 2 % static-deflection budget)
     s = RIGID
     m = me.compile_model(s, me.MujocoSettings(dish="hfield", facet_size=0.02,
                                               slider_radius=0.05))
@@ -271,7 +271,8 @@ def test_sliding_2d_friction_is_mu_N():
     # issue 3: |F_mu| = mu N within 2 %
     np.testing.assert_allclose(ratio, 1.0, atol=0.02)
     # opposite the slip velocity: the moving tangent plane has zero velocity, so the contact
-    # sees the slider's velocity relative to the ground (issue 3, point 5); within 0.5 degree
+    # sees the slider's velocity relative to the ground (issue 3, point 5); within 0.5 degree,
+    # a cross component of sin(0.5 deg) = 0.9 % of mu N, inside issue 3's 2 % on |F_mu|
     assert measure_sliding_friction.cos.max() < -math.cos(math.radians(0.5))
 
 
