@@ -130,7 +130,11 @@ class MujocoSettings:
         Side of the dish facets (grid spacing for the height field; the visual mesh of the
         tangent dish) [m]. None: 0.04 R.
     plan_radius : float or None
-        Plan radius of the dish [m] (its displacement capacity). None: 0.5 R.
+        Plan radius of the dish [m]; the displacement capacity is
+        ``(plan_radius - 0.02 m) R / (R + slider_radius)``. None: 0.8 R for the tangent dish
+        (capacity 0.65 m at R = 1 m, beyond the 0.49 m that the reference solver reaches on
+        the built-in Pacoima record), 0.5 R for facets and height field (whose cost grows
+        with the area).
     slider_radius : float
         Radius of the sphere slider, or pivot-to-face offset of the lens [m].
     impedance : float
@@ -227,7 +231,9 @@ class MujocoSettings:
 
     def plan_radius_for(self, structure: Structure) -> float:
         """Dish plan radius [m]."""
-        return self.plan_radius if self.plan_radius is not None else 0.5 * structure.R
+        if self.plan_radius is not None:
+            return self.plan_radius
+        return (0.8 if self.dish == "tangent" else 0.5) * structure.R
 
 
 def _check_positive_setting(name: str, value) -> None:
