@@ -15,12 +15,13 @@ from pathlib import Path
 
 from .scenario import ParameterError, Structure
 
-#: Subcommands implemented in other modules: (module, function that adds the parser).
+#: Subcommands implemented in other modules: (module, function that adds the parser,
+#: the subcommands it adds).
 _PLUGINS = (
-    ("fps_mj.compare", "register"),
-    ("fps_mj.validate", "register"),
-    ("fps_mj.sweep", "register"),
-    ("viz.commands", "register"),
+    ("fps_mj.compare", "register", ("compare",)),
+    ("fps_mj.validate", "register", ("validate",)),
+    ("fps_mj.sweep", "register", ("sweep",)),
+    ("viz.commands", "register", ("view", "demo")),
 )
 
 CASES = ("I", "II", "III", "IV", "physical")
@@ -120,7 +121,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``fps-mj`` parser. Given the subcommand about to run, only the module that
+    implements it is imported (start-up time counts in every run); otherwise all are."""
     parser = argparse.ArgumentParser(prog="fps-mj", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("simulate", help="run one engine on one scenario")
@@ -128,7 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--rrd", default=None, help="also log the run to this rerun .rrd file")
     p.set_defaults(func=_cmd_simulate)
-    for module_name, fn in _PLUGINS:
+    known = {"simulate"} | {c for *_, cmds in _PLUGINS for c in cmds}
+    for module_name, fn, commands in _PLUGINS:
+        if command in known and command not in commands:
+            continue
         try:
             module = importlib.import_module(module_name)
         except ModuleNotFoundError as exc:
@@ -140,7 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
     try:
         return args.func(args)
