@@ -325,22 +325,18 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     spec.stat.center = [0.0, 0.0, 0.5 * R]
 
     # contact softness and friction live in default classes (Menagerie style)
-    dish_cls = spec.add_default("dish", spec.default)
-    dish_cls.geom.condim = 3
-    dish_cls.geom.friction = [structure.mu, 0.0, 0.0]
-    dish_cls.geom.solref = list(cp["solref"])
-    dish_cls.geom.solimp = list(cp["solimp"])
-    dish_cls.geom.contype = 1
-    dish_cls.geom.conaffinity = 0
-    dish_cls.geom.rgba = [0.62, 0.64, 0.68, 1.0]
-    slider_cls = spec.add_default("slider", spec.default)
-    slider_cls.geom.condim = 3
-    slider_cls.geom.friction = [structure.mu, 0.0, 0.0]
-    slider_cls.geom.solref = list(cp["solref"])
-    slider_cls.geom.solimp = list(cp["solimp"])
-    slider_cls.geom.contype = 0
-    slider_cls.geom.conaffinity = 1
-    slider_cls.geom.rgba = [0.80, 0.45, 0.20, 1.0]
+    classes = {}
+    for name, contype, conaffinity, rgba in (("dish", 1, 0, [0.62, 0.64, 0.68, 1.0]),
+                                             ("slider", 0, 1, [0.80, 0.45, 0.20, 1.0])):
+        cls = classes[name] = spec.add_default(name, spec.default)
+        cls.geom.condim = 3
+        cls.geom.friction = [structure.mu, 0.0, 0.0]
+        cls.geom.solref = list(cp["solref"])
+        cls.geom.solimp = list(cp["solimp"])
+        cls.geom.contype = contype
+        cls.geom.conaffinity = conaffinity
+        cls.geom.rgba = rgba
+    slider_cls = classes["slider"]
     visual_cls = spec.add_default("visual", spec.default)
     visual_cls.geom.contype = 0
     visual_cls.geom.conaffinity = 0
