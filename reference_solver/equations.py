@@ -62,9 +62,8 @@ NP = 16
 # --- diagnostic indices (filled by evaluate) -------------------------------------------------
 (D_N, D_FMX, D_FMY, D_FMZ, D_FX, D_FY, D_FPX, D_FPY, D_VX, D_VY,
  D_UX, D_UY, D_UZ, D_QX, D_QY, D_QZ, D_QDX, D_QDY, D_QDZ,
- D_EV_A, D_EV_B, D_SPEED, D_DRIVEX, D_DRIVEY, D_EKIN, D_EPOT, D_CAPACITY, D_PFRIC,
- D_AX, D_AY, D_UDDN, D_SLAVED) = range(32)
-ND = 32
+ D_EV_A, D_EV_B, D_DRIVEX, D_DRIVEY, D_EKIN, D_EPOT, D_SLAVED) = range(26)
+ND = 26
 
 
 @njit(cache=True)
@@ -155,8 +154,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
 
     The diagnostics hold N, the friction force, the isolator force f (eq. 3), the pendular
     force, the base shear, the event functions of this phase (``D_EV_A``, ``D_EV_B``), the
-    direction of the tangential driving force (for the start of slip), kinetic and potential
-    energy, and the friction capacity mu N.
+    direction of the tangential driving force (for the start of slip), and kinetic and potential
+    energy.
     """
     case = int(par[P_CASE])
     rigid = par[P_RIGID] > 0.5
@@ -283,7 +282,6 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             p_fric = mu * Ncap * s
         d[D_FPX] = N * xb / R
         d[D_FPY] = N * yb / R
-        d[D_CAPACITY] = mu * Ncap
     elif case != CASE_PHYSICAL:
         # ---- cases III and IV: eq. 3 on the sphere, N from the constraint ------------------
         # M_b (J a + kappa e_z) = F_b' + N n + F_mu ; unknowns a_x, a_y, N
@@ -329,7 +327,6 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             p_fric = mu * N * speed3
         d[D_FPX] = -N * nx  # = N x_b / R (eq. 3)
         d[D_FPY] = -N * ny
-        d[D_CAPACITY] = mu * N
     else:
         # ---- physical gap model (PHYSICS.md §3) -------------------------------------------
         kv = par[P_KV]
@@ -391,7 +388,6 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             p_gap = cv * dld * dld
         d[D_FPX] = -N * nx
         d[D_FPY] = -N * ny
-        d[D_CAPACITY] = mu * (N if N > 0.0 else 0.0)
 
     d[D_N] = N
     d[D_FMX], d[D_FMY], d[D_FMZ] = fmx, fmy, fmz
@@ -402,7 +398,6 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     d[D_EV_A] = ev_a
     d[D_EV_B] = ev_b
     d[D_DRIVEX], d[D_DRIVEY] = drive_x, drive_y
-    d[D_AX], d[D_AY] = ax, ay
     d[D_SLAVED] = 1.0 if (phase == SLIP and slaved) else 0.0
     if rigid:
         # base shear of a rigid superstructure: m_s times its absolute acceleration
@@ -445,9 +440,6 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         epot += 0.5 * W / R * (xb * xb + yb * yb)
     d[D_EKIN] = ekin
     d[D_EPOT] = epot
-    d[D_SPEED] = math.sqrt(qdx * qdx + qdy * qdy + qdz * qdz)
-    d[D_PFRIC] = p_fric
-    d[D_UDDN] = (dy[Y_VSX] * nx + dy[Y_VSY] * ny + dy[Y_VSZ] * nz) if case >= CASE_IV else 0.0
 
 
 @njit(cache=True)
