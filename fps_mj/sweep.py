@@ -811,7 +811,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
                     todo, rows, out, columns, runs, workers=workers, scheduler=scheduler,
                     batch=batch, processes=processes, progress=progress, reused=reused,
                     wall0=wall0)
-        finally:  # interrupted or not, the table holds every journaled row
+        finally:
+            # interrupted or not, the table holds every journaled row: rebuilt from the journal
+            # on disk, since an interrupt can fall between a journal append and the in-memory
+            # update (seen: SIGTERM left results.csv one row short of rows.jsonl)
+            rows = read_journal(out / _JOURNAL)
             atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
         keys = {r["key"] for r in runs}
         failed = sum(1 for k, r in rows.items()
