@@ -19,9 +19,9 @@ import argparse
 import dataclasses
 import time
 
-from fps_mj import ground_motion
-from fps_mj.mujoco_engine import MujocoSettings, compile_model, simulate
-from fps_mj.scenario import Structure
+from fps_mj.core import ground_motion
+from fps_mj.engines.mujoco import MujocoSettings, compile_model, simulate
+from fps_mj.core.structure import Structure
 
 
 def bench(settings: MujocoSettings, structure: Structure, motion, repeat: int) -> dict:

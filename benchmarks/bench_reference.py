@@ -30,9 +30,9 @@ _SPLIT = r"""
 import json, sys, time, tempfile
 t0 = time.perf_counter()
 import reference_solver as rs
-from fps_mj import ground_motion as gm
-from fps_mj.results import write_result
-from fps_mj.scenario import Structure
+from fps_mj.core import ground_motion as gm
+from fps_mj.core.results import write_result
+from fps_mj.core.structure import Structure
 t1 = time.perf_counter()
 m = gm.load_record("corralitos", components="xyz")
 t2 = time.perf_counter()

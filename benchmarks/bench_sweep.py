@@ -11,7 +11,7 @@ The sweep: records corralitos, elcentro and pacoima (three components each, thei
 1. reference engine, cases I and IV: 120 runs (target <= 60 s);
 2. the same with one worker, for the speed-up from 1 to ``--workers`` workers;
 3. MuJoCo engine (it has no case: its contact is the physics): 60 runs (target <= 120 s),
-   if ``fps_mj.mujoco_engine`` imports;
+   if ``fps_mj.engines.mujoco`` imports;
 4. MuJoCo on ``--mujoco-speedup-records`` record(s) x 20 periods with 1 and ``--workers``
    workers, for its speed-up (0 skips it).
 
@@ -151,8 +151,8 @@ def main() -> None:
 
     if args.skip_mujoco:
         return
-    if importlib.util.find_spec("fps_mj.mujoco_engine") is None:
-        print("MuJoCo engine: not available (fps_mj.mujoco_engine missing); skipped")
+    if importlib.util.find_spec("fps_mj.engines.mujoco") is None:
+        print("MuJoCo engine: not available (fps_mj.engines.mujoco missing); skipped")
         return
     mj_n = sweep(root / f"mujoco_{n}w", records=RECORDS, engines="mujoco", cases=None,
                  workers=n)

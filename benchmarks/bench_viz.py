@@ -64,8 +64,8 @@ def import_cost(args) -> dict:
     """Wall time of a fresh process that imports the project, against one that also imports
     rerun and pandas (pyarrow imports pandas on its first numpy conversion, so every rerun
     logging call pays for it once): the fixed part of the --rrd cost."""
-    base = [sys.executable, "-c", "import fps_mj.cli, fps_mj.results"]
-    full = [sys.executable, "-c", "import fps_mj.cli, fps_mj.results, viz.recording, pandas"]
+    base = [sys.executable, "-c", "import fps_mj.cli, fps_mj.core.results"]
+    full = [sys.executable, "-c", "import fps_mj.cli, fps_mj.core.results, viz.recording, pandas"]
     walls: dict[str, list[float]] = {"base": [], "full": []}
     for _ in range(args.repeats):
         for kind, cmd in (("base", base), ("full", full)):
@@ -76,9 +76,9 @@ def import_cost(args) -> dict:
 
 
 def in_process(args, tmp: Path) -> dict:
-    from fps_mj import ground_motion
-    from fps_mj.cli import run_engine
-    from fps_mj.scenario import Structure
+    from fps_mj.core import ground_motion
+    from fps_mj.cli.main import run_engine
+    from fps_mj.core.structure import Structure
     from viz import recording
 
     structure = Structure()

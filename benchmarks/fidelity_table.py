@@ -6,13 +6,13 @@ Usage::
 
 For each setting of the MuJoCo model (dish kind and resolution, slider, time step, integrator,
 solver, solref/solimp, impratio and noslip) it runs the fixed set of scenarios below, compares
-each run with the reference solver (``fps_mj.compare.compare_results``) and times it:
+each run with the reference solver (``fps_mj.studies.compare.compare_results``) and times it:
 
 - free vibration: rigid structure, x0 = 0.2 m, R = 1 m, mu = 0.03 (vs case IV);
 - the lateral impulse with the paper's Fig. 4 parameters, T0 = 0.5 s and rigid
-  (``fps_mj.validate`` scenarios, vs case IV);
+  (``fps_mj.studies.validate`` scenarios, vs case IV);
 - Corralitos x, xy and xyz at T0 = 0.3, 0.5 and 1.0 s (vs case IV);
-- the vertical pulse with uplift, rigid and T0 = 0.5 s (``fps_mj.validate``, vs the gap model).
+- the vertical pulse with uplift, rigid and T0 = 0.5 s (``fps_mj.studies.validate``, vs the gap model).
 
 It also measures, per setting, the creep of a stuck slider under 0.5 mu W and the restitution
 of a 0.3 m/s drop (the contact mapping's e = 0.9). Errors are scored against the tolerances of
@@ -42,12 +42,12 @@ import mujoco
 import numpy as np
 
 import reference_solver
-from fps_mj import ground_motion as gm
-from fps_mj import mujoco_engine as me
-from fps_mj import validate
-from fps_mj.compare import compare_results
-from fps_mj.results import Phase
-from fps_mj.scenario import G, Structure
+from fps_mj.core import ground_motion as gm
+from fps_mj.engines.mujoco import engine as me
+from fps_mj.studies import validate
+from fps_mj.studies.compare import compare_results
+from fps_mj.core.results import Phase
+from fps_mj.core.structure import G, Structure
 
 #: Tolerances of issue 4 / fps-mj validate, applied to every scenario of the set.
 TOL_IV = {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05}

@@ -47,7 +47,7 @@ from numba import njit
 CASE_I, CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL = 0, 1, 2, 3, 4
 CASE_CODES = {"I": CASE_I, "II": CASE_II, "III": CASE_III, "IV": CASE_IV,
               "physical": CASE_PHYSICAL}
-STICK, SLIP, FLIGHT = 0, 1, 2  # same codes as fps_mj.results.Phase
+STICK, SLIP, FLIGHT = 0, 1, 2  # same codes as fps_mj.core.results.Phase
 
 # --- state indices ---------------------------------------------------------------------------
 Y_XB, Y_YB, Y_DL, Y_XS, Y_YS, Y_ZS, Y_V1, Y_V2, Y_DLD, Y_VSX, Y_VSY, Y_VSZ = range(12)

@@ -1,8 +1,8 @@
 """Public entry point of the reference solver: :func:`simulate`.
 
 Builds the parameter and state arrays of :mod:`reference_solver.equations` from a
-:class:`fps_mj.scenario.Structure` and a :class:`fps_mj.ground_motion.GroundMotion`, runs the
-compiled event-driven integrator, and packs a :class:`fps_mj.results.SimulationResult`.
+:class:`fps_mj.core.structure.Structure` and a :class:`fps_mj.core.ground_motion.GroundMotion`, runs the
+compiled event-driven integrator, and packs a :class:`fps_mj.core.results.SimulationResult`.
 Imports nothing of MuJoCo.
 """
 
@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from fps_mj.results import SimulationResult, Status, compute_peaks
-from fps_mj.scenario import G, ParameterError, Structure
+from fps_mj.core.results import SimulationResult, Status, compute_peaks
+from fps_mj.core.structure import G, ParameterError, Structure
 
 from . import equations as eq
 from . import integrator as itg
@@ -130,7 +130,7 @@ def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0
     ----------
     structure : Structure
         Physical parameters (SI).
-    motion : fps_mj.ground_motion.GroundMotion
+    motion : fps_mj.core.ground_motion.GroundMotion
         Ground acceleration, ``accel`` (n x 3) [m/s^2] sampled at ``dt`` [s]. The simulation
         runs over the record, t in [0, (n - 1) dt]; the input is linear between samples.
     case : {"I", "II", "III", "IV", "physical"}

@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from fps_mj.cli import main
-from fps_mj.results import PEAK_KEYS, read_timeseries
+from fps_mj.cli.main import main
+from fps_mj.core.results import PEAK_KEYS, read_timeseries
 
 REQUIRED_COLUMNS = ["t", "ub_x", "ub_y", "ub_z", "vb_x", "vb_y", "vb_z", "N", "f_x", "f_y",
                     "V_x", "V_y", "phase"]
@@ -66,7 +66,7 @@ def test_bad_input_exits_nonzero_with_one_line_error(tmp_path, args, needle):
 
 
 def test_reference_solver_imports_nothing_of_mujoco():
-    code = ("import sys, reference_solver, fps_mj.ground_motion, fps_mj.results; "
+    code = ("import sys, reference_solver, fps_mj.core.ground_motion, fps_mj.core.results; "
             "print(any(m == 'mujoco' or m.startswith('mujoco.') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from fps_mj import compare, validate
-from fps_mj.cli import main
-from fps_mj.scenario import G, Structure
+from fps_mj.studies import compare, validate
+from fps_mj.cli.main import main
+from fps_mj.core.structure import G, Structure
 
 pytest.importorskip("mujoco")
 
@@ -43,7 +43,7 @@ def test_compare_writes_json_report_and_both_runs(tmp_path):
 
 def test_compare_metrics_of_identical_and_scaled_runs():
     import reference_solver as rs
-    from fps_mj import ground_motion as gm
+    from fps_mj.core import ground_motion as gm
 
     s = Structure()
     r = rs.simulate(s, gm.pulse("x", 0.4, 0.6, duration=2.0), case="IV")
@@ -88,8 +88,8 @@ def test_fixed_suite_has_the_issue_tolerances():
 
 def test_paper_case_errors_table():
     import reference_solver as rs
-    from fps_mj import ground_motion as gm
-    from fps_mj import paper
+    from fps_mj.core import ground_motion as gm
+    from fps_mj.studies import paper
 
     res = paper.case_errors(["corralitos"], (0.5,))
     # the error is (peak_case - peak_IV) / peak_IV, recomputed here from direct runs

@@ -1,4 +1,4 @@
-"""Tests of fps_mj.ground_motion: readers, the three-component record, built-ins, synthetics.
+"""Tests of fps_mj.core.ground_motion: readers, the three-component record, built-ins, synthetics.
 
 Expected numbers are read from the record files at test time with an independent minimal parser
 (`_raw_at2`, `_raw_column`), never typed in. Exact comparisons use the float64 round-off of one
@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fps_mj import ground_motion as gm
-from fps_mj.scenario import G
+from fps_mj.core import ground_motion as gm
+from fps_mj.core.structure import G
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_RECORDS = REPO.parent / "shared" / "records"

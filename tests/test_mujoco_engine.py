@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fps_mj import ground_motion
-from fps_mj import mujoco_engine as me
-from fps_mj.results import Phase, Status
-from fps_mj.scenario import G, Structure
+from fps_mj.core import ground_motion
+from fps_mj.engines.mujoco import engine as me
+from fps_mj.core.results import Phase, Status
+from fps_mj.core.structure import G, Structure
 
 MJCF = Path(__file__).resolve().parents[1] / "mjcf"
 RIGID = Structure(T0=0.0)

@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import reference_solver as rs
-from fps_mj import ground_motion as gm
-from fps_mj.scenario import G, Structure
+from fps_mj.core import ground_motion as gm
+from fps_mj.core.structure import G, Structure
 
 X0, R, MU = 0.2, 1.0, 0.03  # the free-vibration scenario of issue 2 / PHYSICS.md §7
 RIGID = Structure(T0=0.0, mu=MU, R=R)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import reference_solver as rs
-from fps_mj import ground_motion as gm
-from fps_mj.scenario import Structure
+from fps_mj.core import ground_motion as gm
+from fps_mj.core.structure import Structure
 from reference_solver import equations as eq
 
 PEAKS = ("ub_max_m", "V_max_over_msg", "N_max_over_W")

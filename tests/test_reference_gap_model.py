@@ -7,8 +7,8 @@ import pytest
 from scipy.optimize import brentq
 
 import reference_solver as rs
-from fps_mj import ground_motion as gm
-from fps_mj.scenario import G, Structure
+from fps_mj.core import ground_motion as gm
+from fps_mj.core.structure import G, Structure
 
 
 PEAKS = ("ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W", "N_max_over_W",

@@ -19,11 +19,11 @@ import psutil
 import pytest
 
 import reference_solver
-from fps_mj import ground_motion
-from fps_mj.cli import main
-from fps_mj.results import PEAK_KEYS
-from fps_mj.scenario import Structure
-from fps_mj.sweep import (SweepError, expand_runs, load_spec, read_journal, results_columns,
+from fps_mj.core import ground_motion
+from fps_mj.cli.main import main
+from fps_mj.core.results import PEAK_KEYS
+from fps_mj.core.structure import Structure
+from fps_mj.studies.sweep import (SweepError, expand_runs, load_spec, read_journal, results_columns,
                           run_sweep, spec_from_dict)
 
 INTERFACE_COLUMNS = ["record", "components", "T0", "alpha", "beta", "engine", "case"]

@@ -18,8 +18,8 @@ import pytest
 
 from rerun.chunk import RrdReader
 
-from fps_mj.results import Phase, SimulationResult, Status
-from fps_mj.scenario import G, Structure
+from fps_mj.core.results import Phase, SimulationResult, Status
+from fps_mj.core.structure import G, Structure
 from viz import recording
 from viz.recording import (
     DISH_RINGS, DISH_SEGMENTS, dish_mesh, dish_triangle_count, dish_vertex_count,
@@ -325,7 +325,7 @@ def _options(parser: argparse.ArgumentParser) -> set[str]:
 def test_sink_flags_are_rerun_script_flags():
     import rerun as rr
 
-    from fps_mj.cli import build_parser
+    from fps_mj.cli.main import build_parser
 
     theirs = argparse.ArgumentParser()
     rr.script_add_args(theirs)
@@ -340,14 +340,14 @@ def test_parser_does_not_import_rerun():
     import subprocess
     import sys
 
-    code = ("import sys; from fps_mj.cli import build_parser; build_parser(); "
+    code = ("import sys; from fps_mj.cli.main import build_parser; build_parser(); "
             "print('rerun' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
 
 def test_conflicting_sinks_are_refused(tmp_path, capsys):
-    from fps_mj.cli import main
+    from fps_mj.cli.main import main
 
     rc = main(["demo", "free", "--save", str(tmp_path / "a.rrd"), "--spawn"])
     assert rc == 2
@@ -372,16 +372,16 @@ def _has(module: str) -> bool:
 
 needs_reference = pytest.mark.skipif(not _has("reference_solver"),
                                      reason="reference_solver not importable yet")
-needs_mujoco = pytest.mark.skipif(not _has("fps_mj.mujoco_engine"),
-                                  reason="fps_mj.mujoco_engine not importable yet")
+needs_mujoco = pytest.mark.skipif(not _has("fps_mj.engines.mujoco"),
+                                  reason="fps_mj.engines.mujoco not importable yet")
 
 
 @needs_reference
 def test_simulate_rrd_logs_the_run_written_to_csv(tmp_path):
     """``fps-mj simulate --rrd``: N/W in the recording equals N/W of timeseries.csv, whose
     values are written with repr (exact float64), at the csv's times."""
-    from fps_mj.cli import main
-    from fps_mj.results import read_timeseries
+    from fps_mj.cli.main import main
+    from fps_mj.core.results import read_timeseries
 
     rrd = tmp_path / "run.rrd"
     rc = main(["simulate", "--engine", "reference", "--record", "pulse", "--pulse-amp", "0.3",
@@ -400,7 +400,7 @@ def test_simulate_rrd_logs_the_run_written_to_csv(tmp_path):
 
 def _demo_engines() -> list[str]:
     engines = ["reference"] if _has("reference_solver") else []
-    if _has("fps_mj.mujoco_engine"):
+    if _has("fps_mj.engines.mujoco"):
         engines.append("mujoco")
     return engines
 
@@ -409,7 +409,7 @@ def _demo_engines() -> list[str]:
 @pytest.mark.parametrize("engine", _demo_engines())
 def test_demos_show_what_the_readme_says(tmp_path, engine):
     """Each demo runs, and its recording shows the behaviour its explanation points at."""
-    from fps_mj.cli import main
+    from fps_mj.cli.main import main
     from viz.demos import DEMOS
 
     for name, demo in DEMOS.items():
@@ -457,8 +457,8 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
 def test_view_logs_both_engines(tmp_path):
     """``fps-mj view --save``: both trees, each equal to that engine's run of the scenario (both
     engines are deterministic: the same inputs give the same arrays, bit for bit)."""
-    from fps_mj import ground_motion
-    from fps_mj.cli import main, run_engine
+    from fps_mj.core import ground_motion
+    from fps_mj.cli.main import main, run_engine
 
     path = tmp_path / "view.rrd"
     argv = ["view", "--record", "pulse", "--pulse-amp", "0.3", "--duration", "2",

@@ -1,6 +1,6 @@
 """rerun viewer for fps-mj runs: 3-D trajectories, contact forces, N(t), and teaching demos.
 
-- :mod:`viz.recording`: log :class:`fps_mj.results.SimulationResult` objects to a recording.
+- :mod:`viz.recording`: log :class:`fps_mj.core.results.SimulationResult` objects to a recording.
 - :mod:`viz.blueprint`: the viewer layout, built in code.
 - :mod:`viz.demos`: the teaching demos.
 - :mod:`viz.commands`: the ``fps-mj view`` and ``fps-mj demo`` subcommands.

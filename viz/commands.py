@@ -25,7 +25,7 @@ _SINK_FLAGS = ("save", "spawn", "connect", "serve", "stdout")
 
 def register(subparsers) -> None:
     """Add ``view`` and ``demo`` to the ``fps-mj`` subparsers."""
-    from fps_mj.cli import add_scenario_arguments
+    from fps_mj.cli.main import add_scenario_arguments
 
     from .demos import DEMOS
 
@@ -80,7 +80,7 @@ def _parse_engines(text: str) -> tuple[str, ...]:
 
         if not mujoco_available():
             raise _CommandError("--engines: the mujoco engine is not available here "
-                           "(fps_mj.mujoco_engine cannot be imported); use --engines reference")
+                           "(fps_mj.engines.mujoco cannot be imported); use --engines reference")
     return engines
 
 
@@ -164,7 +164,7 @@ def _report(command: str, runs, args) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from fps_mj.cli import motion_from_args, run_engine, structure_from_args
+    from fps_mj.cli.main import motion_from_args, run_engine, structure_from_args
 
     _check_sink(args)
     engines = _parse_engines(args.engines)

@@ -11,8 +11,8 @@ from __future__ import annotations
 import dataclasses
 import importlib
 
-from fps_mj.results import SimulationResult
-from fps_mj.scenario import Structure
+from fps_mj.core.results import SimulationResult
+from fps_mj.core.structure import Structure
 
 #: Sample interval of every demo's output [s] (the CLI default).
 OUTPUT_DT = 0.005
@@ -30,11 +30,11 @@ class Demo:
     explanation : str
         Two or three sentences: what the demo shows and what to look for.
     structure : dict
-        Keyword arguments of :class:`fps_mj.scenario.Structure` (SI units).
+        Keyword arguments of :class:`fps_mj.core.structure.Structure` (SI units).
     record : str
         ``--record`` of the ground motion (``free``, ``pulse``, a built-in record).
     record_options : dict
-        Keyword arguments of :func:`fps_mj.ground_motion.load_record` (``components``,
+        Keyword arguments of :func:`fps_mj.core.ground_motion.load_record` (``components``,
         ``duration`` [s], ``pulse_axis``, ``pulse_amp_g`` [g], ``pulse_period`` [s], ...).
     ub0 : float
         Initial isolator displacement along x [m].
@@ -55,7 +55,7 @@ class Demo:
         return Structure(**self.structure)
 
     def make_motion(self):
-        from fps_mj import ground_motion
+        from fps_mj.core import ground_motion
 
         return ground_motion.load_record(self.record, **self.record_options)
 
@@ -136,11 +136,11 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
 
 
 def mujoco_available() -> bool:
-    """True when :mod:`fps_mj.mujoco_engine` can be imported."""
+    """True when :mod:`fps_mj.engines.mujoco` can be imported."""
     try:
-        importlib.import_module("fps_mj.mujoco_engine")
+        importlib.import_module("fps_mj.engines.mujoco")
     except ModuleNotFoundError as exc:
-        if exc.name != "fps_mj.mujoco_engine":
+        if exc.name != "fps_mj.engines.mujoco":
             raise
         return False
     return True
@@ -166,7 +166,7 @@ def run_demo(demo: Demo, *, engines: tuple[str, ...] | None = None
     list of (run name, SimulationResult)
         Named ``reference`` and ``mujoco``.
     """
-    from fps_mj.cli import run_engine
+    from fps_mj.cli.main import run_engine
 
     if engines is None:
         engines = default_engines()

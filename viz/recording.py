@@ -1,4 +1,4 @@
-"""Log :class:`fps_mj.results.SimulationResult` objects to a rerun recording.
+"""Log :class:`fps_mj.core.results.SimulationResult` objects to a rerun recording.
 
 One recording can hold several runs (the reference solver and MuJoCo, or two reference cases),
 each under its own entity tree, so that they can be compared in one viewer::
@@ -44,8 +44,8 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from fps_mj.results import PHASE_LABELS, Phase, SimulationResult
-from fps_mj.scenario import G, Structure
+from fps_mj.core.results import PHASE_LABELS, Phase, SimulationResult
+from fps_mj.core.structure import G, Structure
 
 #: rerun application id of every recording written by fps-mj.
 APPLICATION_ID = "fps_mj"
@@ -197,7 +197,7 @@ def log_scene(rec: rr.RecordingStream, structure: Structure, *, plan_radius: flo
     Parameters
     ----------
     rec : rerun.RecordingStream
-    structure : fps_mj.scenario.Structure
+    structure : fps_mj.core.structure.Structure
         Gives the dish radius R [m].
     plan_radius : float
         Radius of the dish in plan [m].
@@ -248,8 +248,8 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     Parameters
     ----------
     rec : rerun.RecordingStream
-    result : fps_mj.results.SimulationResult
-    structure : fps_mj.scenario.Structure
+    result : fps_mj.core.results.SimulationResult
+    structure : fps_mj.core.structure.Structure
         Gives W [N], m_s [kg] and R [m] for the normalisations and the normal direction.
     name : str
         Root of this run's entity tree, e.g. ``"reference"`` or ``"mujoco"``.

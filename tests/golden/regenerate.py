@@ -35,7 +35,7 @@ ENGINES = ("reference", "mujoco")
 def run(engine: str, scenario: str, out: Path) -> tuple[dict, dict]:
     """Run ``fps-mj simulate`` in-process; returns (summary, timeseries columns)."""
     from fps_mj.cli import main
-    from fps_mj.results import read_timeseries
+    from fps_mj.core.results import read_timeseries
 
     args, stride = SCENARIOS[scenario]
     rc = main(["simulate", "--engine", engine, *args, "--out", str(out)])

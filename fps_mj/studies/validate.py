@@ -19,9 +19,9 @@ import json
 import sys
 from pathlib import Path
 
-from . import ground_motion as gm
-from .results import atomic_write_text
-from .scenario import Structure
+from fps_mj.core import ground_motion as gm
+from fps_mj.core.results import atomic_write_text
+from fps_mj.core.structure import Structure
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,7 +113,7 @@ def run_validation(checks=None, scenarios=None, *, progress=None) -> list[dict]:
     list of dict
         ``scenario, quantity, error, tolerance, passed, mujoco, reference, message``.
     """
-    from .compare import run_compare
+    from fps_mj.studies.compare import run_compare
 
     checks = CHECKS if checks is None else checks
     scenarios = SCENARIOS if scenarios is None else scenarios

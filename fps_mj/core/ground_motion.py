@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import G
+from fps_mj.core.structure import G
 
 __all__ = [
     "BUILTIN_RECORDS",
@@ -244,7 +244,7 @@ def read_at2(path) -> Component:
     Returns
     -------
     Component
-        Values converted from g to m/s^2 with ``fps_mj.scenario.G``.
+        Values converted from g to m/s^2 with ``fps_mj.core.structure.G``.
 
     Raises
     ------

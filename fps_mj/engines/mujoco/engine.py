@@ -4,7 +4,7 @@ MuJoCo has no force law specific to friction pendulum bearings. The bearing is g
 concave spherical dish and a slider — and MuJoCo's contact (elliptic friction cone, soft
 normal constraint) does the rest: sliding, sticking, normal-force variation, uplift and impact.
 
-The dish (:mod:`fps_mj.mujoco_dish`, ``MujocoSettings.dish``):
+The dish (:mod:`fps_mj.engines.mujoco.dish`, ``MujocoSettings.dish``):
 
 - ``"tangent"`` (default): the exact sphere, represented at the slider by its tangent plane at
   the surface point nearest the slider. The plane sits on a mocap body that the stepping loop
@@ -67,7 +67,7 @@ Events: stick/slip from the slip speed crossing ``stick_speed``, liftoff/impact 
 and return of contact, each located by linear interpolation between the two steps that
 bracket it (``_Accumulator._events``).
 
-Outputs follow :class:`fps_mj.results.SimulationResult`; peaks are taken at every step.
+Outputs follow :class:`fps_mj.core.results.SimulationResult`; peaks are taken at every step.
 A run with any MuJoCo warning, a NaN in the state, or a slider that leaves the dish is FAILED.
 """
 
@@ -82,9 +82,9 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from . import mujoco_dish
-from .results import Phase, SimulationResult, Status, compute_peaks
-from .scenario import G, Structure
+from . import dish as mujoco_dish
+from fps_mj.core.results import Phase, SimulationResult, Status, compute_peaks
+from fps_mj.core.structure import G, Structure
 
 __all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "compile_model"]
 
@@ -123,7 +123,7 @@ class MujocoSettings:
     dish : {"tangent", "facets", "hfield"}
         Dish build: the exact sphere as its tangent plane at the slider, moved before every
         step (sphere slider only); one convex prism per triangular facet; or a height field.
-        See :mod:`fps_mj.mujoco_dish` and ``docs/fidelity.md`` for how each compares.
+        See :mod:`fps_mj.engines.mujoco.dish` and ``docs/fidelity.md`` for how each compares.
     slider : {"sphere", "lentil"}
         Point-contact sphere, or articulated lens on a ball joint.
     facet_size : float or None
@@ -566,7 +566,7 @@ def _tangent_kernel():
     """The compiled stepping loop of the tangent-plane dish (numba, calling ``mj_step``).
 
     Before every step it moves the dish's plane to the tangent point of the pivot (the same
-    arithmetic as :func:`fps_mj.mujoco_dish.tangent_pose`) and writes the step's inertial
+    arithmetic as :func:`fps_mj.engines.mujoco.dish.tangent_pose`) and writes the step's inertial
     forces, then calls MuJoCo's own ``mj_step`` through its C API (the library the bindings
     loaded), and records the state and sensors. Per step this costs about what the rollout
     loop does, instead of the ~8 us of a Python-level loop.
@@ -694,7 +694,7 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
     Parameters
     ----------
     structure : Structure
-    motion : fps_mj.ground_motion.GroundMotion
+    motion : fps_mj.core.ground_motion.GroundMotion
         Ground acceleration [m/s^2], x, y, z; the run lasts ``motion.duration``.
     ub0 : float
         Initial isolator displacement along x [m]; the system starts at rest, in vertical
@@ -1042,7 +1042,7 @@ def write_mjcf(folder, structure: Structure | None = None,
     """
     from pathlib import Path
 
-    from .results import atomic_write_text
+    from fps_mj.core.results import atomic_write_text
 
     structure = structure or Structure()
     spec = build_spec(structure, settings or MujocoSettings())

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import SimulationResult, atomic_write_text, write_result
-from .scenario import G, Structure
+from fps_mj.core.results import SimulationResult, atomic_write_text, write_result
+from fps_mj.core.structure import G, Structure
 
 QUANTITIES = ("ub_x", "ub_y", "ub", "V", "f", "N")
 
@@ -219,7 +219,7 @@ def run_compare(structure: Structure, motion, *, against: str = "IV", ub0: float
     """
     import reference_solver
 
-    from . import mujoco_engine
+    from fps_mj.engines import mujoco as mujoco_engine
 
     if against not in ("IV", "physical"):
         raise ValueError(f"--against must be IV or physical, got {against!r}")
@@ -233,7 +233,7 @@ def run_compare(structure: Structure, motion, *, against: str = "IV", ub0: float
 def _cmd_compare(args) -> int:
     import sys
 
-    from .cli import motion_from_args, structure_from_args
+    from fps_mj.cli.main import motion_from_args, structure_from_args
 
     structure = structure_from_args(args)
     motion = motion_from_args(args)
@@ -258,7 +258,7 @@ def _cmd_compare(args) -> int:
 
 
 def register(subparsers) -> None:
-    from .cli import add_scenario_arguments
+    from fps_mj.cli.main import add_scenario_arguments
 
     p = subparsers.add_parser("compare", help="run MuJoCo and the reference on one scenario")
     add_scenario_arguments(p, engine=False)

@@ -1,6 +1,6 @@
 """One source of truth for the physical parameters of the single-storey FPS system.
 
-The same :class:`Structure` feeds the MuJoCo model builder (:mod:`fps_mj.mujoco_engine`) and the
+The same :class:`Structure` feeds the MuJoCo model builder (:mod:`fps_mj.engines.mujoco`) and the
 independent reference solver (:mod:`reference_solver`). Neither engine copies the other's
 constants. This module is pure Python/numpy and imports nothing of MuJoCo.
 

@@ -232,9 +232,9 @@ def compute_peaks(*, ub_h_norm_max: float, ubx_max: float, V_max: float, f_max: 
                   N_max: float, N_min: float, uplift_s: float, structure) -> dict:
     """Normalise raw peak values into the INTERFACE.md ``peaks`` dict.
 
-    Inputs are in SI ([m], [N], [s]); ``structure`` is a :class:`fps_mj.scenario.Structure`.
+    Inputs are in SI ([m], [N], [s]); ``structure`` is a :class:`fps_mj.core.structure.Structure`.
     """
-    from .scenario import G
+    from fps_mj.core.structure import G
 
     W = structure.W
     return {

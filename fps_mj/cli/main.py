@@ -13,14 +13,14 @@ import sys
 import time
 from pathlib import Path
 
-from .scenario import ParameterError, Structure
+from fps_mj.core.structure import ParameterError, Structure
 
 #: Subcommands implemented in other modules: (module, function that adds the parser,
 #: the subcommands it adds).
 _PLUGINS = (
-    ("fps_mj.compare", "register", ("compare",)),
-    ("fps_mj.validate", "register", ("validate",)),
-    ("fps_mj.sweep", "register", ("sweep",)),
+    ("fps_mj.studies.compare", "register", ("compare",)),
+    ("fps_mj.studies.validate", "register", ("validate",)),
+    ("fps_mj.studies.sweep", "register", ("sweep",)),
     ("viz.commands", "register", ("view", "demo")),
 )
 
@@ -73,7 +73,7 @@ def structure_from_args(args: argparse.Namespace) -> Structure:
 
 
 def motion_from_args(args: argparse.Namespace):
-    from . import ground_motion
+    from fps_mj.core import ground_motion
 
     if args.output_dt is not None and not args.output_dt > 0:
         raise CLIError(f"--output-dt must be > 0, got {args.output_dt!r}")
@@ -86,19 +86,19 @@ def motion_from_args(args: argparse.Namespace):
 
 def run_engine(engine: str, case: str, structure: Structure, motion, *, ub0: float,
                output_dt: float):
-    """Run one engine on one scenario; returns a :class:`fps_mj.results.SimulationResult`."""
+    """Run one engine on one scenario; returns a :class:`fps_mj.core.results.SimulationResult`."""
     if engine == "reference":
         import reference_solver
 
         return reference_solver.simulate(structure, motion, case=case, ub0=ub0,
                                          output_dt=output_dt)
-    from . import mujoco_engine
+    from fps_mj.engines import mujoco as mujoco_engine
 
     return mujoco_engine.simulate(structure, motion, ub0=ub0, output_dt=output_dt)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .results import write_result
+    from fps_mj.core.results import write_result
 
     structure = structure_from_args(args)
     motion = motion_from_args(args)

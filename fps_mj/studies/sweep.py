@@ -18,11 +18,11 @@ The sweep is the cartesian product of every list. Results go to ``DIR``:
   write) is ignored and cut off on restart.
 - ``results.csv``: one row per run, rebuilt atomically from the journal (columns: ``record,
   components, T0, alpha, beta, engine, case``, the other parameters the spec names, ``status,
-  message, wall_s``, the :data:`fps_mj.results.PEAK_KEYS`, ``cpu_s`` and ``key``).
+  message, wall_s``, the :data:`fps_mj.core.results.PEAK_KEYS`, ``cpu_s`` and ``key``).
 - ``spec.toml`` (the spec as given) and ``sweep.json`` (the normalised spec, which identifies the
   sweep: a rerun with the same spec resumes it and computes only the missing or failed runs; a
   different spec is refused unless ``overwrite``).
-- ``plots/*.png`` (:mod:`fps_mj.sweep_plots`).
+- ``plots/*.png`` (:mod:`fps_mj.studies.sweep_plots`).
 
 Execution uses Dask distributed: a :class:`distributed.LocalCluster` of single-threaded worker
 processes by default, or an existing cluster by scheduler address. Runs that share a ground
@@ -50,7 +50,7 @@ import tomllib
 from pathlib import Path
 from typing import Callable
 
-from .results import PEAK_KEYS, Status, atomic_write_text
+from fps_mj.core.results import PEAK_KEYS, Status, atomic_write_text
 
 __all__ = [
     "SweepError", "SweepSpec", "SweepProgress", "SweepReport", "load_spec", "spec_from_dict",
@@ -325,7 +325,7 @@ def _to_toml(data: dict) -> str:
 
 
 def _is_builtin(entry: str) -> bool:
-    from .ground_motion import BUILTIN_RECORDS
+    from fps_mj.core.ground_motion import BUILTIN_RECORDS
 
     return entry.strip().lower() in (*BUILTIN_RECORDS, "free", "pulse")
 
@@ -407,7 +407,7 @@ def _motion_key(run: dict) -> tuple:
 
 
 def _load_motion(run: dict):
-    from .ground_motion import load_record
+    from fps_mj.core.ground_motion import load_record
 
     return load_record(run["record_spec"], components=run["components"], scale=run["scale"],
                        duration=run["duration"], pulse_axis=run["pulse_axis"],
@@ -429,8 +429,8 @@ def _failed_row(run: dict, message: str, wall_s: float = float("nan"),
 
 def _run_one(run: dict, motion) -> dict:
     """One run on an already loaded motion; never raises (a failure becomes a failed row)."""
-    from .cli import run_engine
-    from .scenario import Structure
+    from fps_mj.cli.main import run_engine
+    from fps_mj.core.structure import Structure
 
     t0, c0 = time.perf_counter(), time.thread_time()
     try:
@@ -460,7 +460,7 @@ def _run_task(runs: list[dict], motion) -> list[dict]:
 
 
 def _worker_version() -> str:
-    from . import __version__
+    from fps_mj import __version__
 
     return __version__
 
@@ -468,18 +468,18 @@ def _worker_version() -> str:
 def _warm_worker(engines: tuple) -> str:
     """Load each engine's compiled code in this worker process once, before the tasks, so that
     numba's cache load (~0.35 s a process) is not counted in a run's wall_s."""
-    from . import __version__
+    from fps_mj import __version__
 
     if "reference" in engines:
         import reference_solver
 
-        from .ground_motion import free
-        from .scenario import Structure
+        from fps_mj.core.ground_motion import free
+        from fps_mj.core.structure import Structure
 
         reference_solver.simulate(Structure(), free(0.05), case="IV")
         reference_solver.simulate(Structure(T0=0.0), free(0.05), case="physical")
     if "mujoco" in engines:
-        from . import mujoco_engine  # noqa: F401 - imports MuJoCo and its numba loop
+        from fps_mj.engines import mujoco as mujoco_engine  # noqa: F401 - imports MuJoCo and its numba loop
     return __version__
 
 
@@ -586,7 +586,7 @@ def _prepare_dir(spec: SweepSpec, out: Path, *, overwrite: bool) -> None:
             if plots.is_dir():
                 for f in plots.glob("*.png"):
                     f.unlink()
-    from . import __version__
+    from fps_mj import __version__
 
     atomic_write_text(meta_path, json.dumps({"spec": ident, "fps_mj_version": __version__},
                                             indent=2) + "\n")
@@ -728,7 +728,7 @@ def _open_client(workers: int | None, scheduler: str | None, processes: bool):
 def _check_workers(client, scheduler: str | None, engines: tuple) -> int:
     """Worker threads on the cluster; every worker must run this fps-mj version. Warms each
     worker (:func:`_warm_worker`)."""
-    from . import __version__
+    from fps_mj import __version__
 
     where = f"--scheduler {scheduler}" if scheduler else "the local cluster"
     try:
@@ -778,7 +778,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
     batch : int, optional
         Most runs in one task (default: automatic, up to 20 reference runs or 2 MuJoCo runs).
     plots : bool
-        Write the figures of :mod:`fps_mj.sweep_plots` into ``out_dir/plots``.
+        Write the figures of :mod:`fps_mj.studies.sweep_plots` into ``out_dir/plots``.
     processes : bool
         Local cluster of processes (default) or of threads in this process.
     progress : callable, optional
@@ -822,7 +822,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
                      if k in keys and r.get("status") != Status.SUCCESS.value)
         made = []
         if plots:
-            from . import sweep_plots
+            from fps_mj.studies import sweep_plots
 
             made = sweep_plots.make_plots([rows[r["key"]] for r in runs if r["key"] in rows],
                                           out / "plots")

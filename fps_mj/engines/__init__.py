@@ -1,0 +1,1 @@
+"""Engines: the registry and the adapters of the reference solver and MuJoCo."""

@@ -1,0 +1,1 @@
+"""Studies built on the engines: compare, validate, the paper comparison, sweeps."""
