@@ -11,7 +11,7 @@ time. Measured as ratios against a baseline measured in the same session:
 2. the fixed part: importing rerun (and pandas, which pyarrow imports on its first conversion)
    in a fresh process, over importing the project alone.
 3. in process, imports excluded: the time of ``viz.recording.save_single`` over the time of
-   the solve (``run_engine``) in one warm process.
+   the solve (``fps_mj.engines.simulate``) in one warm process.
 
 Usage::
 
@@ -76,23 +76,24 @@ def import_cost(args) -> dict:
 
 
 def in_process(args, tmp: Path) -> dict:
-    from fps_mj.core import ground_motion
-    from fps_mj.cli.main import run_engine
+    from fps_mj import engines
+    from fps_mj.core.runspec import MotionSpec, RunSpec
     from fps_mj.core.structure import Structure
     from viz import recording
 
     structure = Structure()
-    motion = ground_motion.load_record(args.record, duration=args.duration)
-    run_engine(args.engine, args.case or "IV", structure, motion, ub0=0.0,
-               output_dt=args.output_dt)  # JIT and caches warm
-    recording.save_single(run_engine(args.engine, args.case or "IV", structure, motion,
-                                     ub0=0.0, output_dt=args.output_dt),
+    run = RunSpec(structure=structure,
+                  motion=MotionSpec(record=args.record, duration=args.duration),
+                  engine=args.engine, case=args.case if args.engine == "reference" else None,
+                  output_dt=args.output_dt)
+    motion = run.motion.load()
+    engines.simulate(run, motion)  # JIT and caches warm
+    recording.save_single(engines.simulate(run, motion),
                           structure, tmp / "warm.rrd")  # rerun imported, sink thread started
     solve, log = [], []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        result = run_engine(args.engine, args.case or "IV", structure, motion, ub0=0.0,
-                            output_dt=args.output_dt)
+        result = engines.simulate(run, motion)
         t1 = time.perf_counter()
         recording.save_single(result, structure, tmp / "inproc.rrd")
         t2 = time.perf_counter()

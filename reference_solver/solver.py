@@ -17,45 +17,17 @@ import numpy as np
 from fps_mj.core.results import SimulationResult, Status, compute_peaks
 from fps_mj.core.structure import G, ParameterError, Structure
 
-from . import equations as eq
-from . import integrator as itg
+from . import kernel_cache
 
-CASES = tuple(eq.CASE_CODES)
+kernel_cache.purge_stale()  # before the kernels' first call loads numba's cache
 
+from . import equations as eq  # noqa: E402
+from . import integrator as itg  # noqa: E402
 
-@dataclasses.dataclass(frozen=True)
-class ReferenceSettings:
-    """Numerical settings of the reference solver.
+from .settings import CASES, ReferenceSettings  # noqa: E402
 
-    Parameters
-    ----------
-    rtol : float
-        Relative tolerance of the Dormand-Prince error control [-]. The default 1e-8 is
-        converged: tightening it 10x changes the peaks by far less than 0.1 %
-        (tests/test_reference_consistency.py).
-    h_max : float
-        Largest step [s]. Steps never cross a record sample either.
-    max_steps : int
-        Step budget; exceeding it fails the run.
-    slip_direction_speed : float
-        Slip speed [m/s] below which the 2-D slip direction is taken on its slow manifold
-        (the direction of the tangential drive), where its relaxation is too stiff to follow
-        explicitly (see :func:`reference_solver.equations.slip_direction`).
-    max_events : int
-        Event budget (stick-slip changes, liftoffs, impacts); exceeding it fails the run.
-    """
-
-    rtol: float = 1e-8
-    h_max: float = 0.01
-    slip_direction_speed: float = 1e-6
-    max_steps: int = 5_000_000
-    max_events: int = 200_000
-
-    def __post_init__(self) -> None:
-        if not (0 < self.rtol < 1e-2):
-            raise ParameterError(f"rtol must be in (0, 1e-2), got {self.rtol!r}")
-        if not self.h_max > 0:
-            raise ParameterError(f"h_max must be > 0, got {self.h_max!r}")
+if tuple(eq.CASE_CODES) != CASES:  # pragma: no cover - a programming error
+    raise RuntimeError("the kernel's case codes and the settings' case names differ")
 
 
 def _params(structure: Structure, case: int, settings: ReferenceSettings) -> np.ndarray:

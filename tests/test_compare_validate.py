@@ -60,8 +60,8 @@ def test_compare_metrics_of_identical_and_scaled_runs():
     assert m["nrmse"] == pytest.approx(0.1 * rms / r.peaks["ubx_max_m"], rel=1e-12)
 
 
-TINY = (validate.Scenario("tiny impulse", Structure(T0=0.0), "pulse", "IV", duration=1.5,
-                          pulse=("x", 0.3, 0.5)),)
+TINY = (validate.scenario("tiny impulse", Structure(T0=0.0), "IV", record="pulse",
+                          duration=1.5, pulse_axis="x", pulse_amp=0.3, pulse_period=0.5),)
 
 
 def test_validate_prints_table_and_exit_code_follows_checks(tmp_path, monkeypatch, capsys):
@@ -101,3 +101,15 @@ def test_paper_case_errors_table():
     assert res["errors"]["I"]["deformation"][0, 0] == pytest.approx(e, rel=1e-12)
     text = paper.format_markdown(res)
     assert "| I | deformation | all T0 |" in text and "Fig. 8" in text
+
+
+def test_paper_report_header_prints_the_values_used():
+    from fps_mj.studies import paper
+
+    s = Structure(beta=5.0, alpha=0.3, mu=0.05, R=2.0)
+    res = paper.case_errors(["pulse"], (0.5,), structure=s, components="x")
+    text = paper.format_markdown(res, components="x")
+    header = text.split("\n")[2]
+    for part in ("β = 5", "α = 0.3", "μ = 0.05", "R = 2 m", "ξ = 0.05"):
+        assert part in header, header
+    assert "β = 7" not in header

@@ -15,7 +15,7 @@ import pytest
 from scipy.optimize import brentq
 
 from fps_mj.core import ground_motion
-from fps_mj.engines.mujoco import engine as me
+from fps_mj.engines import mujoco as me
 from fps_mj.core.results import Phase, Status
 from fps_mj.core.structure import G, Structure
 
@@ -45,24 +45,13 @@ def test_mjcf_folder_is_not_empty():
 
 # --- contact mapping: static deflection and restitution ------------------------------------
 
-def _touch(m, d, structure, idx):
-    """Pivot height at which the slider just touches the dish (zero contact force) [m]."""
-    me._initial_state(m, d, structure, idx, 0.0)
-    return float(d.qpos[idx.base_q[2]]) + structure.W / structure.kv_eff
-
-
 def measure_static_deflection(structure=RIGID, settings=None):
     """Settled sinking of the pivot below first touch under W, over W / k_v [-]."""
-    settings = settings or me.MujocoSettings()
-    m = me.compile_model(structure, settings)
-    d = mujoco.MjData(m)
-    idx = me._Indices(m, structure.rigid)
-    z_touch = _touch(m, d, structure, idx)
-    mujoco.mj_resetData(m, d)
-    d.qpos[idx.base_q[2]] = z_touch  # released at first touch, at rest
-    mujoco.mj_step(m, d, int(round(1.5 / m.opt.timestep)))  # settles: decay time 1/(zeta w) 0.1 s
-    assert sum(w.number for w in d.warning) == 0
-    return (z_touch - d.qpos[idx.base_q[2]]) / (structure.W / structure.kv_eff)
+    probe = me.BearingProbe(structure, settings)
+    z_touch = probe.touch_height()
+    probe.set_pivot([0.0, 0.0, z_touch])  # released at first touch, at rest
+    probe.step(int(round(1.5 / probe.model.opt.timestep)))  # settles: 1/(zeta w) = 0.1 s
+    return (z_touch - probe.isolator_displacement()[2]) / (structure.W / structure.kv_eff)
 
 
 def measure_restitution(structure=RIGID, settings=None, v0=0.05):
@@ -71,37 +60,35 @@ def measure_restitution(structure=RIGID, settings=None, v0=0.05):
     Gravity is switched off (through the spec) so that the contact element alone acts, as in
     the definition of e (PHYSICS.md §3).
     """
-    settings = settings or me.MujocoSettings()
-    m = me.compile_model(structure, settings)
-    d = mujoco.MjData(m)
-    idx = me._Indices(m, structure.rigid)
-    z_touch = _touch(m, d, structure, idx)
-    spec = me.build_spec(structure, settings)
-    spec.option.gravity = [0.0, 0.0, 0.0]
-    m = spec.compile()
-    d = mujoco.MjData(m)
-    iz, vz = idx.base_q[2], idx.base_v[2]
-    d.qpos[iz] = z_touch
-    d.qvel[vz] = -v0
-    for _ in range(int(round(0.1 / m.opt.timestep))):
-        mujoco.mj_step(m, d)
-        if d.qpos[iz] > z_touch:
+    z_touch = me.BearingProbe(structure, settings).touch_height()
+    probe = me.BearingProbe(structure, settings, gravity=False)
+    probe.set_pivot([0.0, 0.0, z_touch], velocity=[0.0, 0.0, -v0])
+    for _ in range(int(round(0.1 / probe.model.opt.timestep))):
+        probe.step()
+        if probe.isolator_displacement()[2] > z_touch:
             break
-    assert sum(w.number for w in d.warning) == 0 and d.qpos[iz] > z_touch
-    return d.qvel[vz] / v0
+    assert probe.isolator_displacement()[2] > z_touch
+    return probe.isolator_velocity()[2] / v0
 
 
 def test_contact_row_mass_is_the_mapped_mass():
     # the derivation scales solref by 1/m with m = 1/(J M^-1 J^T); MuJoCo's efc_R = (1-d)/d A
     for structure in (RIGID, Structure()):
-        settings = me.MujocoSettings()
-        m = me.compile_model(structure, settings)
-        d = mujoco.MjData(m)
-        idx = me._Indices(m, structure.rigid)
-        me._initial_state(m, d, structure, idx, 0.0)
-        dd = settings.impedance
-        A = d.efc_R[0] * dd / (1 - dd)
-        np.testing.assert_allclose(1 / A, me.contact_mass(structure), rtol=1e-6)
+        probe = me.BearingProbe(structure)
+        probe.place_at_rest(0.0)
+        np.testing.assert_allclose(probe.contact_row_mass(), me.contact_mass(structure),
+                                   rtol=1e-6)
+
+
+def test_probe_does_not_change_the_engine_model():
+    # the probe and the initial placement work on their own copies: the cached model the
+    # engine runs keeps its margins
+    s = Structure()
+    m = me.compile_model(s, me.MujocoSettings())
+    before = (m.geom_margin.copy(), m.pair_margin.copy())
+    me.simulate(s, ground_motion.free(0.01), ub0=0.1)
+    me.BearingProbe(s).slider_gap()
+    assert np.array_equal(m.geom_margin, before[0]) and np.array_equal(m.pair_margin, before[1])
 
 
 def test_static_deflection_is_W_over_kv():
@@ -130,17 +117,13 @@ def test_tangent_plane_distance_is_the_distance_to_the_sphere(ub):
     # the plane's contact distance equals the pivot's distance to the pivot sphere, R - |q - C0|
     # (rounding only: 1e-12 m on metres)
     s = Structure()
-    m = me.compile_model(s, me.MujocoSettings())
-    d = mujoco.MjData(m)
-    idx = me._Indices(m, s.rigid)
+    probe = me.BearingProbe(s)
     c0 = np.array([0.0, 0.0, s.R])
     for pen in (20e-6, 100e-6):
         x, y = ub
         u = np.array([x, y, -math.sqrt(s.R**2 - x * x - y * y)]) / s.R
-        d.qpos[:] = m.qpos0
-        d.qpos[idx.base_q] = c0 + (s.R + pen) * u
-        me._place_dish(m, d, idx)
-        mujoco.mj_forward(m, d)
+        probe.set_pivot(c0 + (s.R + pen) * u)
+        d = probe.data
         assert d.ncon == 1
         assert d.contact[0].dist == pytest.approx(-pen, abs=1e-12)
         # normal radial (its sign follows MuJoCo's geom order)
@@ -151,13 +134,11 @@ def test_hfield_initial_gap_comes_from_mujoco_collision():
     # mj_geomDistance misreports height fields; the start must still be pressed in by W / k_v
     # (to 1 um, 1 % of the 0.1 mm static deflection: issue 3's 2 % static-deflection budget)
     s = RIGID
-    m = me.compile_model(s, me.MujocoSettings(dish="hfield", facet_size=0.02,
-                                              slider_radius=0.05))
-    d = mujoco.MjData(m)
-    idx = me._Indices(m, True)
-    me._initial_state(m, d, s, idx, 0.1)
-    dmin = min(d.contact[i].dist for i in range(d.ncon))
-    assert dmin == pytest.approx(-s.W * math.sqrt(1 - 0.1**2) / s.kv_eff, abs=1e-6)
+    probe = me.BearingProbe(s, me.MujocoSettings(dish="hfield", facet_size=0.02,
+                                                 slider_radius=0.05))
+    probe.place_at_rest(0.1)
+    assert probe.slider_gap() == pytest.approx(-s.W * math.sqrt(1 - 0.1**2) / s.kv_eff,
+                                               abs=1e-6)
 
 
 # --- free vibration against the exact rigid pendulum with friction (PHYSICS.md §7) ----------
@@ -223,18 +204,9 @@ def test_breakaway_slip_event_at_mu_W():
     assert rate * t_b / (mu * G) == pytest.approx(1.0, abs=0.03)
 
 
-def measure_creep(settings=None, mu=0.07, T=2.0):
+def measure_creep(settings=None):
     """Slip speed of a base held by friction under 0.5 mu W of lateral demand [m/s]."""
-    s = Structure(T0=0.0, mu=mu)
-    dt = 0.005
-    t = np.arange(int(T / dt) + 1) * dt
-    a = np.zeros((t.size, 3))
-    a[:, 0] = 0.5 * mu * G * np.minimum(t / 0.2, 1.0)
-    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.005)
-    assert r.success, r.message
-    late = r.t >= T / 2
-    slope = np.polyfit(r.t[late], r.ub[late, 0], 1)[0]
-    return abs(slope)
+    return me.measure_creep(settings)
 
 
 def test_creep_while_stuck_is_bounded():

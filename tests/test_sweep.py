@@ -283,7 +283,7 @@ def test_different_spec_is_refused_unless_overwrite(tmp_path):
     b = spec_from_dict({"records": ["pulse"], "T0": [0.5, 1.0], "duration": 2})
     out = tmp_path / "out"
     run_sweep(a, out, workers=1, processes=False, plots=False)
-    with pytest.raises(SweepError, match=r"different spec \(differs in: T0\).*--overwrite"):
+    with pytest.raises(SweepError, match=r"different spec \(differs in: T0\).*overwrite"):
         run_sweep(b, out, workers=1, processes=False, plots=False)
     report = run_sweep(b, out, workers=1, processes=False, plots=False, overwrite=True)
     assert (report.total, report.computed, report.reused) == (2, 2, 0)
@@ -348,7 +348,7 @@ def test_existing_scheduler_by_address(tmp_path):
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     spec = spec_from_dict({"records": ["pulse"], "T0": [0.5]})
-    with pytest.raises(SweepError, match=r"--scheduler tcp://127.0.0.1:9: cannot connect"):
+    with pytest.raises(SweepError, match=r"^scheduler tcp://127.0.0.1:9: cannot connect"):
         run_sweep(spec, tmp_path / "o", scheduler="tcp://127.0.0.1:9", plots=False)
 
 

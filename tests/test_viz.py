@@ -457,18 +457,19 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
 def test_view_logs_both_engines(tmp_path):
     """``fps-mj view --save``: both trees, each equal to that engine's run of the scenario (both
     engines are deterministic: the same inputs give the same arrays, bit for bit)."""
-    from fps_mj.core import ground_motion
-    from fps_mj.cli.main import main, run_engine
+    from fps_mj import engines
+    from fps_mj.cli.main import main
+    from fps_mj.core.runspec import MotionSpec, RunSpec
 
     path = tmp_path / "view.rrd"
     argv = ["view", "--record", "pulse", "--pulse-amp", "0.3", "--duration", "2",
             "--save", str(path)]
     assert main(argv) == 0
     s = Structure()
-    motion = ground_motion.load_record("pulse", pulse_amp_g=0.3, duration=2.0)
+    motion = MotionSpec(record="pulse", pulse_amp=0.3, duration=2.0)
     data = read_rrd(path)
     for engine in ("reference", "mujoco"):
-        result = run_engine(engine, "IV", s, motion, ub0=0.0, output_dt=0.005)
+        result = engines.simulate(RunSpec(structure=s, motion=motion, engine=engine))
         check_run(data, engine, result, s)
 
 

@@ -1,8 +1,9 @@
-"""The ``fps-mj view`` and ``fps-mj demo`` subcommands (../shared/INTERFACE.md).
+"""What ``fps-mj view`` and ``fps-mj demo`` do (their flags are in :mod:`fps_mj.cli.viz`).
 
-Both take rerun's own sink flags (``rerun.script_add_args``: ``--save FILE.rrd``, ``--connect``
-[``--url URL``], ``--serve``, ``--stdout``, ``--headless``) plus ``--spawn``. With no sink flag
-they spawn a viewer, as rerun's example scripts do. ``--save`` needs no display.
+Both take rerun's own sink options (``rerun.script_add_args``: ``save`` FILE.rrd, ``connect``
+[``url``], ``serve``, ``stdout``, ``headless``) plus ``spawn``, as attributes of ``sink`` (the
+parsed flags). With no sink option they spawn a viewer, as rerun's example scripts do.
+``save`` needs no display.
 """
 
 from __future__ import annotations
@@ -11,62 +12,17 @@ import argparse
 import sys
 from pathlib import Path
 
-ENGINES = ("reference", "mujoco")
+from fps_mj import engines as _engines
+from fps_mj.core.errors import InputError
+
+ENGINES = tuple(_engines.ENGINES)
 
 
-class _CommandError(ValueError):
-    """Bad command-line input; the message names the flag. A ValueError, so that
-    ``fps_mj.cli.main`` prints it as a one-line error and exits 2 (also under
-    ``python -m fps_mj.cli``, where cli.CLIError is a second class)."""
+class _CommandError(InputError):
+    """Bad input to view or demo; the message names the flag."""
 
 
 _SINK_FLAGS = ("save", "spawn", "connect", "serve", "stdout")
-
-
-def register(subparsers) -> None:
-    """Add ``view`` and ``demo`` to the ``fps-mj`` subparsers."""
-    from fps_mj.cli.main import add_scenario_arguments
-
-    from .demos import DEMOS
-
-    p = subparsers.add_parser(
-        "view", help="log the reference solver and MuJoCo on one scenario to rerun",
-        description="Run both engines on one scenario and log them to one rerun recording.")
-    add_scenario_arguments(p, engine=False)
-    p.add_argument("--engines", default="reference,mujoco",
-                   help="comma-separated engines to run and log (default: reference,mujoco)")
-    _add_sink_arguments(p)
-    p.set_defaults(func=_cmd_view)
-
-    d = subparsers.add_parser(
-        "demo", help="build a teaching recording: " + ", ".join(DEMOS),
-        description="Build a ready rerun recording of one teaching demo.")
-    d.add_argument("name", choices=tuple(DEMOS), help="which demo")
-    d.add_argument("--engines", default=None,
-                   help="comma-separated engines (default: reference, and mujoco when available)")
-    _add_sink_arguments(d)
-    d.set_defaults(func=_cmd_demo)
-
-
-def _add_sink_arguments(p: argparse.ArgumentParser) -> None:
-    """rerun's script flags (the same names and meanings as ``rerun.script_add_args``, which a
-    test checks), plus ``--spawn``. Written out here so that building the ``fps-mj`` parser does
-    not import rerun (0.3-0.5 s) for every command."""
-    g = p.add_argument_group("rerun sink (rerun's script flags)")
-    g.add_argument("--save", type=str, default=None, metavar="FILE.rrd",
-                   help="save the recording to this .rrd file (needs no display)")
-    g.add_argument("--spawn", action="store_true",
-                   help="spawn a rerun viewer and stream to it (the default with no sink flag)")
-    g.add_argument("--connect", action="store_true",
-                   help="connect to a running rerun viewer (see --url)")
-    g.add_argument("--url", type=str, default=None,
-                   help="with --connect: the viewer's URL (default: rerun's default)")
-    g.add_argument("--serve", action="store_true",
-                   help="host a gRPC and web server and open a web viewer connected to it")
-    g.add_argument("--stdout", action="store_true",
-                   help="write the recording to standard output, to pipe into a viewer")
-    g.add_argument("--headless", action="store_true",
-                   help="do not spawn a viewer when no other sink flag is given")
 
 
 def _parse_engines(text: str) -> tuple[str, ...]:
@@ -163,27 +119,29 @@ def _report(command: str, runs, args) -> int:
     return 2 if failed else 0
 
 
-def _cmd_view(args: argparse.Namespace) -> int:
-    from fps_mj.cli.main import motion_from_args, run_engine, structure_from_args
-
+def view(args: argparse.Namespace, runs: list) -> int:
+    """Run each RunSpec of ``runs`` (one per engine, on one scenario) and log them to one
+    recording, to the sink of ``args``."""
     _check_sink(args)
-    engines = _parse_engines(args.engines)
-    structure = structure_from_args(args)
-    motion = motion_from_args(args)
-    label = f"record {args.record} ({args.components}), reference case {args.case}"
-    rec = _open_recording(args, engines, R=structure.R, recording_name=f"fps-mj view: {label}")
+    first = runs[0]
+    structure = first.structure
+    motion = first.motion.load()
+    reference = next((r for r in runs if r.engine == "reference"), None)
+    label = f"record {first.motion.name} ({first.motion.components})" + (
+        f", reference case {reference.case or 'IV'}" if reference else "")
+    rec = _open_recording(args, tuple(r.engine for r in runs), R=structure.R,
+                          recording_name=f"fps-mj view: {label}")
     try:
-        runs = [(engine, run_engine(engine, args.case, structure, motion, ub0=args.ub0,
-                                    output_dt=args.output_dt))
-                for engine in engines]
+        results = [(r.engine, _engines.simulate(r, motion)) for r in runs]
     except BaseException:
         rec.disconnect()
         raise
-    _log_and_close(args, rec, runs, structure, notes=f"# fps-mj view\n\n{label}\n")
-    return _report("view", runs, args)
+    _log_and_close(args, rec, results, structure, notes=f"# fps-mj view\n\n{label}\n")
+    return _report("view", results, args)
 
 
-def _cmd_demo(args: argparse.Namespace) -> int:
+def demo(args: argparse.Namespace) -> int:
+    """Build the recording of demo ``args.name`` and send it to the sink of ``args``."""
     from .demos import DEMOS, default_engines, run_demo
 
     _check_sink(args)

@@ -9,13 +9,16 @@ the reference solver and, when it can be imported, the MuJoCo engine, in one rec
 from __future__ import annotations
 
 import dataclasses
-import importlib
+import importlib.util
 
+from fps_mj import engines as _engines
+from fps_mj.core.params import info
 from fps_mj.core.results import SimulationResult
+from fps_mj.core.runspec import MotionSpec, RunSpec
 from fps_mj.core.structure import Structure
 
-#: Sample interval of every demo's output [s] (the CLI default).
-OUTPUT_DT = 0.005
+#: Sample interval of every demo's output [s] (the run's default).
+OUTPUT_DT = info(RunSpec, "output_dt").default
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,10 +57,20 @@ class Demo:
     def make_structure(self) -> Structure:
         return Structure(**self.structure)
 
-    def make_motion(self):
-        from fps_mj.core import ground_motion
+    def motion_spec(self) -> MotionSpec:
+        opts = dict(self.record_options)
+        if "pulse_amp_g" in opts:
+            opts["pulse_amp"] = opts.pop("pulse_amp_g")
+        return MotionSpec(record=self.record, **opts)
 
-        return ground_motion.load_record(self.record, **self.record_options)
+    def make_motion(self):
+        return self.motion_spec().load()
+
+    def run_spec(self, engine: str) -> RunSpec:
+        """The demo's run on ``engine`` (the reference in ``reference_case``)."""
+        return RunSpec(structure=self.make_structure(), motion=self.motion_spec(),
+                       engine=engine, case=self.reference_case if engine == "reference"
+                       else None, ub0=self.ub0, output_dt=OUTPUT_DT)
 
     @property
     def notes(self) -> str:
@@ -136,14 +149,8 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
 
 
 def mujoco_available() -> bool:
-    """True when :mod:`fps_mj.engines.mujoco` can be imported."""
-    try:
-        importlib.import_module("fps_mj.engines.mujoco")
-    except ModuleNotFoundError as exc:
-        if exc.name != "fps_mj.engines.mujoco":
-            raise
-        return False
-    return True
+    """True when the ``mujoco`` package (which the MuJoCo engine needs) is installed."""
+    return importlib.util.find_spec("mujoco") is not None
 
 
 def default_engines() -> tuple[str, ...]:
@@ -166,12 +173,7 @@ def run_demo(demo: Demo, *, engines: tuple[str, ...] | None = None
     list of (run name, SimulationResult)
         Named ``reference`` and ``mujoco``.
     """
-    from fps_mj.cli.main import run_engine
-
     if engines is None:
         engines = default_engines()
-    structure = demo.make_structure()
     motion = demo.make_motion()
-    return [(engine, run_engine(engine, demo.reference_case, structure, motion, ub0=demo.ub0,
-                                output_dt=OUTPUT_DT))
-            for engine in engines]
+    return [(engine, _engines.simulate(demo.run_spec(engine), motion)) for engine in engines]

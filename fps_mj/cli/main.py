@@ -1,115 +1,40 @@
-"""The ``fps-mj`` command line (../shared/INTERFACE.md).
+"""The ``fps-mj`` command line (the contract is ``docs/interface.md``).
 
-Subcommands: ``simulate``, and those registered by other modules (``compare``, ``validate``,
-``view``, ``demo``, ``sweep``). Every subcommand exits 0 on success and non-zero with a one-line
-error on stderr that names the argument or file.
+Subcommands: ``simulate``, ``compare``, ``validate``, ``paper``, ``sweep``, ``view``, ``demo``. Every
+subcommand exits 0 on success; 2 with a one-line error on stderr, naming the flag or the file,
+on bad input (an :class:`~fps_mj.core.errors.InputError` or an unreadable or unwritable file)
+or a failed run; anything else is a bug, reported with its traceback (exit 1).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 from pathlib import Path
 
-from fps_mj.core.structure import ParameterError, Structure
+from fps_mj.core.errors import InputError
 
-#: Subcommands implemented in other modules: (module, function that adds the parser,
-#: the subcommands it adds).
-_PLUGINS = (
-    ("fps_mj.studies.compare", "register", ("compare",)),
-    ("fps_mj.studies.validate", "register", ("validate",)),
-    ("fps_mj.studies.sweep", "register", ("sweep",)),
-    ("viz.commands", "register", ("view", "demo")),
-)
-
-CASES = ("I", "II", "III", "IV", "physical")
+from . import options, studies, viz
 
 
-class CLIError(ValueError):
-    """Bad command-line input; the message names the argument.
-
-    A ValueError, so that ``main`` reports it in one line even when this module runs as
-    ``python -m fps_mj.cli`` (where plugins raise the class of ``fps_mj.cli``, not of
-    ``__main__``)."""
-
-
-def add_scenario_arguments(p: argparse.ArgumentParser, *, engine: bool = True) -> None:
-    """The scenario options shared by simulate, compare and view (INTERFACE.md)."""
-    if engine:
-        p.add_argument("--engine", choices=("mujoco", "reference"), default="reference",
-                       help="simulation engine (default: reference)")
-    p.add_argument("--case", choices=CASES, default="IV",
-                   help="reference model case of Table I, or the physical gap model (default IV)")
-    p.add_argument("--record", required=True,
-                   help="built-in name (corralitos, elcentro, pacoima, free, pulse) or "
-                        "FILE[,FILE,FILE] giving the x, y, z components")
-    p.add_argument("--components", default="xyz", help="ground-motion components that act")
-    p.add_argument("--scale", type=float, default=1.0, help="record scale factor [-]")
-    p.add_argument("--duration", type=float, default=None, help="simulated time [s]")
-    p.add_argument("--output-dt", type=float, default=0.005, help="output sample interval [s]")
-    p.add_argument("--T0", type=float, default=0.5, help="fixed-base period [s]; 0 = rigid")
-    p.add_argument("--xi", type=float, default=0.05, help="structural damping ratio [-]")
-    p.add_argument("--beta", type=float, default=7.0, help="vertical/lateral frequency ratio [-]")
-    p.add_argument("--alpha", type=float, default=0.2, help="base/superstructure mass ratio [-]")
-    p.add_argument("--mu", type=float, default=0.07, help="friction coefficient [-]")
-    p.add_argument("--R", type=float, default=1.0, help="dish radius [m]")
-    p.add_argument("--e", type=float, default=0.9, help="restitution of the gap model [-]")
-    p.add_argument("--kv", type=float, default=None,
-                   help="gap-element normal stiffness [N/m] (default W / 0.1 mm)")
-    p.add_argument("--ub0", type=float, default=0.0, help="initial isolator displacement x [m]")
-    p.add_argument("--pulse-axis", choices=("x", "y", "z"), default="x")
-    p.add_argument("--pulse-amp", type=float, default=0.5, help="pulse amplitude [g]")
-    p.add_argument("--pulse-period", type=float, default=1.0, help="pulse period [s]")
-
-
-def structure_from_args(args: argparse.Namespace) -> Structure:
-    try:
-        return Structure(T0=args.T0, xi=args.xi, beta=args.beta, alpha=args.alpha, mu=args.mu,
-                         R=args.R, kv=args.kv, e=args.e)
-    except ParameterError as exc:
-        raise CLIError(f"--{str(exc)}") from None
-
-
-def motion_from_args(args: argparse.Namespace):
-    from fps_mj.core import ground_motion
-
-    if args.output_dt is not None and not args.output_dt > 0:
-        raise CLIError(f"--output-dt must be > 0, got {args.output_dt!r}")
-    return ground_motion.load_record(
-        args.record, components=args.components, scale=args.scale, duration=args.duration,
-        pulse_axis=args.pulse_axis, pulse_amp_g=args.pulse_amp,
-        pulse_period=args.pulse_period,
-    )
-
-
-def run_engine(engine: str, case: str, structure: Structure, motion, *, ub0: float,
-               output_dt: float):
-    """Run one engine on one scenario; returns a :class:`fps_mj.core.results.SimulationResult`."""
-    if engine == "reference":
-        import reference_solver
-
-        return reference_solver.simulate(structure, motion, case=case, ub0=ub0,
-                                         output_dt=output_dt)
-    from fps_mj.engines import mujoco as mujoco_engine
-
-    return mujoco_engine.simulate(structure, motion, ub0=ub0, output_dt=output_dt)
+class CLIError(InputError):
+    """Bad command-line input; the message names the flag."""
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from fps_mj import engines
     from fps_mj.core.results import write_result
 
-    structure = structure_from_args(args)
-    motion = motion_from_args(args)
+    run = options.run_from_args(args)
+    motion = run.motion.load()
     t0 = time.perf_counter()
-    result = run_engine(args.engine, args.case, structure, motion, ub0=args.ub0,
-                        output_dt=args.output_dt)
+    result = engines.simulate(run, motion)
     write_result(result, args.out, record=args.record, components=args.components)
     if args.rrd:
         from viz import recording
 
-        recording.save_single(result, structure, args.rrd)
+        recording.save_single(result, run.structure, args.rrd)
     if not result.success:
         print(f"fps-mj simulate: {result.message}", file=sys.stderr)
         return 2
@@ -121,27 +46,35 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The ``fps-mj`` parser. Given the subcommand about to run, only the module that
-    implements it is imported (start-up time counts in every run); otherwise all are."""
-    parser = argparse.ArgumentParser(prog="fps-mj", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="run one engine on one scenario")
-    add_scenario_arguments(p)
+    options.add_run_arguments(p)
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--rrd", default=None, help="also log the run to this rerun .rrd file")
     p.set_defaults(func=_cmd_simulate)
-    known = {"simulate"} | {c for *_, cmds in _PLUGINS for c in cmds}
-    for module_name, fn, commands in _PLUGINS:
-        if command in known and command not in commands:
+
+
+#: subcommand -> the function that adds its parser (each imports its study only when run)
+_SUBCOMMANDS = {
+    "simulate": _add_simulate,
+    "compare": studies.add_compare,
+    "validate": studies.add_validate,
+    "paper": studies.add_paper,
+    "sweep": studies.add_sweep,
+    "view": viz.add_view,
+    "demo": viz.add_demo,
+}
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``fps-mj`` parser. Given the subcommand about to run, only its parser is built
+    (start-up time counts in every run); otherwise all are."""
+    parser = argparse.ArgumentParser(prog="fps-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, add in _SUBCOMMANDS.items():
+        if command in _SUBCOMMANDS and command != name:
             continue
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:
-            if exc.name != module_name:
-                raise
-            continue
-        getattr(module, fn)(sub)
+        add(sub)
     return parser
 
 
@@ -151,8 +84,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ParameterError, ValueError, OSError) as exc:
-        print(f"fps-mj {args.command}: error: {exc}", file=sys.stderr)
+    except InputError as exc:
+        print(f"fps-mj {args.command}: error: {options.message_for_cli(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an unreadable input or unwritable output file
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"fps-mj {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
 
 

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fps_mj.core.errors import InputError
 from fps_mj.core.structure import G
 
 __all__ = [
@@ -66,7 +67,7 @@ _DT_RTOL = 1e-6
 _GRID_TOL = 1e-3
 
 
-class GroundMotionError(ValueError):
+class GroundMotionError(InputError):
     """Bad ground-motion input. The message is one line naming the file and the field or line."""
 
 

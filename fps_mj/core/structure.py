@@ -21,6 +21,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from .errors import InputError
+from .params import check_number, describe, param
+
 #: Standard gravity [m/s^2]. Records in g are converted with this value (PHYSICS.md: g = 9.81).
 G = 9.81
 
@@ -30,21 +33,47 @@ G = 9.81
 GAP_STATIC_DEFLECTION = 1.0e-4
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A non-physical parameter. The message names the argument and its value."""
 
 
 def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ParameterError(f"{name} must be a finite number, got {value!r}")
-    if value < 0 or (value == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ParameterError(f"{name} must be {bound}, got {value!r}")
+    check_number(name, value, low=0.0, low_open=not allow_zero, error=ParameterError)
+
+
+@dataclasses.dataclass(frozen=True)
+class Bearing:
+    """One FPS bearing as the engines see it. SI units.
+
+    Parameters
+    ----------
+    R : float
+        Radius of the spherical dish, the pendulum length [m].
+    mu : float
+        Coulomb friction coefficient [-].
+    e : float
+        Coefficient of restitution of an impact on the bearing [-].
+    kv : float
+        Normal stiffness of the gap element [N/m].
+    W : float
+        Static load of the bearing under gravity [N].
+    """
+
+    R: float
+    mu: float
+    e: float
+    kv: float
+    W: float
 
 
 @dataclasses.dataclass(frozen=True)
 class Structure:
     """Single-storey structure on one FPS bearing (paper Fig. 2a). SI units.
+
+    A structure is described to the engines by its physical parameters and its
+    :attr:`bearings`; this one has one bearing. Every field's unit and help text is in its
+    metadata (:func:`fps_mj.core.params.describe`), from which the command line and sweeps are
+    built.
 
     Parameters
     ----------
@@ -68,15 +97,17 @@ class Structure:
         Coefficient of restitution of the gap element's impact [-], 0 < e <= 1.
     """
 
-    T0: float = 0.5
-    xi: float = 0.05
-    beta: float = 7.0
-    alpha: float = 0.2
-    mu: float = 0.07
-    R: float = 1.0
-    m_s: float = 1.0e5
-    kv: float | None = None
-    e: float = 0.9
+    T0: float = param(0.5, "s", "fixed-base period of the superstructure; 0 = rigid",
+                      symbol="T0")
+    xi: float = param(0.05, "-", "structural damping ratio", symbol="ξ")
+    beta: float = param(7.0, "-", "vertical/lateral column frequency ratio", symbol="β")
+    alpha: float = param(0.2, "-", "base/superstructure mass ratio m_b/m_s", symbol="α")
+    mu: float = param(0.07, "-", "friction coefficient", symbol="μ")
+    R: float = param(1.0, "m", "dish radius (pendulum length)", symbol="R")
+    m_s: float = param(1.0e5, "kg", "superstructure mass", symbol="m_s")
+    kv: float | None = param(None, "N/m", "gap-element normal stiffness (default W / 0.1 mm)",
+                             symbol="k_v")
+    e: float = param(0.9, "-", "restitution of the gap model", symbol="e")
 
     def __post_init__(self) -> None:
         _check_positive("T0", self.T0, allow_zero=True)
@@ -90,9 +121,21 @@ class Structure:
             _check_positive("kv", self.kv)
         _check_positive("e", self.e)
         if self.e > 1:
-            raise ParameterError(f"e must be in (0, 1], got {self.e!r}")
+            raise ParameterError(f"e must be in (0, 1], got {self.e!r}", argument="e",
+                                 value=self.e)
         if self.xi >= 1:
-            raise ParameterError(f"xi must be < 1 (underdamped columns), got {self.xi!r}")
+            raise ParameterError(f"xi must be < 1 (underdamped columns), got {self.xi!r}",
+                                 argument="xi", value=self.xi)
+
+    @property
+    def bearings(self) -> tuple[Bearing, ...]:
+        """The structure's bearings: one, carrying the whole weight."""
+        return (Bearing(R=self.R, mu=self.mu, e=self.e, kv=self.kv_eff, W=self.W),)
+
+    def describe(self) -> str:
+        """One line with every parameter and its unit, for report headers."""
+        return ", ".join(f"{p.symbol} = {_fmt(getattr(self, p.name), p)}"
+                         for p in describe(type(self)) if getattr(self, p.name) is not None)
 
     # --- derived quantities (PHYSICS.md §1) -------------------------------------------------
     @property
@@ -176,3 +219,8 @@ class Structure:
             cv=self.cv, g=G,
         )
         return d
+
+
+def _fmt(value, p) -> str:
+    text = f"{value:g}" if isinstance(value, float) else str(value)
+    return f"{text} {p.unit}" if p.unit not in ("", "-") else text

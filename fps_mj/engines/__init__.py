@@ -1,1 +1,170 @@
-"""Engines: the registry and the adapters of the reference solver and MuJoCo."""
+"""The engines and their registry: :func:`simulate` runs a :class:`~fps_mj.core.runspec.RunSpec`.
+
+Two engines integrate the same structure under the same ground motion:
+
+- ``reference``: the independent solver of the paper's equations (:mod:`reference_solver`,
+  adapted by :mod:`fps_mj.engines.reference`); model cases I-IV and the physical gap model;
+- ``mujoco``: MuJoCo's soft contact (:mod:`fps_mj.engines.mujoco`).
+
+Each :class:`Engine` names its settings type, its model cases and how to run it; the
+command line, sweeps and studies ask this registry rather than knowing the engines.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+from fps_mj.core.errors import InputError
+from fps_mj.core.results import SimulationResult
+from fps_mj.core.runspec import RunSpec
+
+
+def _reference_settings():
+    from reference_solver.settings import ReferenceSettings
+
+    return ReferenceSettings
+
+
+def _reference_cases():
+    from reference_solver.settings import CASES
+
+    return CASES
+
+
+def _reference_run(run: RunSpec, motion) -> SimulationResult:
+    from . import reference
+
+    return reference.simulate(run, motion)
+
+
+def _reference_warm() -> None:
+    from . import reference
+
+    reference.warm()
+
+
+def _mujoco_settings():
+    from .mujoco.settings import MujocoSettings
+
+    return MujocoSettings
+
+
+def _mujoco_run(run: RunSpec, motion) -> SimulationResult:
+    from .mujoco.run import simulate
+
+    return simulate(run.structure, motion, ub0=run.ub0, output_dt=run.output_dt,
+                    settings=run.settings)
+
+
+def _mujoco_warm() -> None:
+    from fps_mj.core import ground_motion
+    from fps_mj.core.structure import Structure
+
+    _mujoco_run(RunSpec(structure=Structure(T0=0.0), engine="mujoco"), ground_motion.free(0.01))
+
+
+@dataclasses.dataclass(frozen=True)
+class Engine:
+    """One engine of the registry.
+
+    Attributes
+    ----------
+    name : str
+    doc : str
+        One line: what it is.
+    settings_type : callable
+        Returns the engine's settings dataclass (imported on demand).
+    cases : callable
+        Returns the engine's model cases (empty: the engine has none).
+    default_case : str or None
+    case_label : str or None
+        What ``summary.json``'s and ``results.csv``'s ``case`` say for an engine without
+        cases.
+    run : callable
+        ``run(run_spec, ground_motion) -> SimulationResult``.
+    warm : callable
+        Loads the engine's compiled code (so that a timed run is its own).
+    """
+
+    name: str
+    doc: str
+    settings_type: Callable[[], type]
+    cases: Callable[[], tuple]
+    default_case: str | None
+    case_label: str | None
+    run: Callable
+    warm: Callable[[], None]
+
+
+ENGINES: dict[str, Engine] = {e.name: e for e in (
+    Engine("reference", "independent solver of the paper's equations (cases I-IV, physical)",
+           _reference_settings, _reference_cases, "IV", None, _reference_run, _reference_warm),
+    Engine("mujoco", "MuJoCo's soft contact", _mujoco_settings, lambda: (), None, "mujoco",
+           _mujoco_run, _mujoco_warm),
+)}
+
+
+def get(name: str) -> Engine:
+    """The registered engine ``name``."""
+    try:
+        return ENGINES[name]
+    except KeyError:
+        raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {name!r}",
+                         argument="engine", value=name) from None
+
+
+def resolve(run: RunSpec) -> RunSpec:
+    """``run`` with its engine checked, its case and settings filled in and checked."""
+    engine = get(run.engine)
+    cases = engine.cases()
+    case = run.case
+    if cases:
+        case = engine.default_case if case is None else case
+        if case not in cases:
+            raise InputError(f"case must be one of {', '.join(cases)}, got {case!r}",
+                             argument="case", value=case)
+    elif case is not None and case != engine.case_label:
+        raise InputError(f"engine {run.engine!r} has no model cases (its contact is the "
+                         f"physics); got case {case!r}", argument="case", value=case)
+    else:
+        case = None
+    settings_type = engine.settings_type()
+    settings = run.settings if run.settings is not None else settings_type()
+    if not isinstance(settings, settings_type):
+        raise InputError(f"settings of engine {run.engine!r} must be {settings_type.__name__}, "
+                         f"got {type(settings).__name__}", argument="settings",
+                         value=type(settings).__name__)
+    return dataclasses.replace(run, case=case, settings=settings)
+
+
+def case_label(run: RunSpec) -> str:
+    """The ``case`` written in the output files: the model case, or the engine's label."""
+    engine = get(run.engine)
+    return run.case if engine.cases() else engine.case_label
+
+
+def simulate(run: RunSpec, motion=None) -> SimulationResult:
+    """Run ``run`` on its engine.
+
+    Parameters
+    ----------
+    run : RunSpec
+    motion : GroundMotion, optional
+        The motion already loaded (a sweep shares one among runs); default
+        ``run.motion.load()``.
+
+    Returns
+    -------
+    SimulationResult
+        A failed run is a result with status ``failed`` and a message, not an exception.
+
+    Raises
+    ------
+    InputError
+        Bad input: an unknown engine or case, non-physical settings, a bad record.
+    """
+    run = resolve(run)
+    if motion is None:
+        motion = run.motion.load()
+    return get(run.engine).run(run, motion)

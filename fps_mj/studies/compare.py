@@ -19,6 +19,7 @@ Metrics, per quantity (``QUANTITIES``):
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -26,8 +27,15 @@ from pathlib import Path
 
 import numpy as np
 
+from fps_mj import engines
+from fps_mj.core.errors import InputError
 from fps_mj.core.results import SimulationResult, atomic_write_text, write_result
+from fps_mj.core.runspec import RunSpec
 from fps_mj.core.structure import G, Structure
+
+#: The reference models MuJoCo can be held against: case IV without uplift, the physical gap
+#: model with it.
+AGAINST = ("IV", "physical")
 
 QUANTITIES = ("ub_x", "ub_y", "ub", "V", "f", "N")
 
@@ -209,60 +217,48 @@ def write_report(mj: SimulationResult, ref: SimulationResult, structure: Structu
     atomic_write_text(out / "report.md", "\n".join(lines))
 
 
-def run_compare(structure: Structure, motion, *, against: str = "IV", ub0: float = 0.0,
-                output_dt: float = 0.005, settings=None):
-    """Run MuJoCo and the reference case ``against`` on one scenario.
+def run_compare(run: RunSpec, *, against: str = "IV", motion=None,
+                reference_settings=None):
+    """Run MuJoCo and the reference case ``against`` on the scenario of ``run``.
+
+    Parameters
+    ----------
+    run : RunSpec
+        The scenario (structure, motion, ub0, output_dt) and MuJoCo's settings (``settings``,
+        if they are :class:`~fps_mj.engines.mujoco.MujocoSettings`); its engine and case are
+        not used.
+    against : {"IV", "physical"}
+        The reference model MuJoCo is held against.
+    motion : GroundMotion, optional
+        The motion already loaded (default ``run.motion.load()``).
+    reference_settings : ReferenceSettings, optional
 
     Returns
     -------
     (mujoco_result, reference_result, metrics)
     """
-    import reference_solver
+    if against not in AGAINST:
+        raise InputError(f"against must be {' or '.join(AGAINST)}, got {against!r}",
+                         argument="against", value=against)
+    if motion is None:
+        motion = run.motion.load()
+    mj_settings = run.settings if run.engine == "mujoco" else None
+    mj_run = dataclasses.replace(run, engine="mujoco", case=None, settings=mj_settings)
+    ref_run = dataclasses.replace(run, engine="reference", case=against,
+                                  settings=reference_settings)
+    ref = engines.simulate(ref_run, motion)
+    mj = engines.simulate(mj_run, motion)
+    return mj, ref, compare_results(mj, ref, run.structure)
 
-    from fps_mj.engines import mujoco as mujoco_engine
 
-    if against not in ("IV", "physical"):
-        raise ValueError(f"--against must be IV or physical, got {against!r}")
-    ref = reference_solver.simulate(structure, motion, case=against, ub0=ub0,
-                                    output_dt=output_dt)
-    mj = mujoco_engine.simulate(structure, motion, ub0=ub0, output_dt=output_dt,
-                                settings=settings)
-    return mj, ref, compare_results(mj, ref, structure)
-
-
-def _cmd_compare(args) -> int:
-    import sys
-
-    from fps_mj.cli.main import motion_from_args, structure_from_args
-
-    structure = structure_from_args(args)
-    motion = motion_from_args(args)
-    mj, ref, metrics = run_compare(structure, motion, against=args.against, ub0=args.ub0,
-                                   output_dt=args.output_dt)
-    out = Path(args.out)
-    write_result(mj, out / "mujoco", record=args.record, components=args.components)
-    write_result(ref, out / "reference", record=args.record, components=args.components)
+def write_compare(mj, ref, metrics, run: RunSpec, out_dir) -> Path:
+    """Write both runs, ``compare.json`` and ``report.md`` with its figures into ``out_dir``;
+    returns the report's path."""
+    out = Path(out_dir)
+    rec, comp = run.motion.name, run.motion.components
+    write_result(mj, out / "mujoco", record=rec, components=comp)
+    write_result(ref, out / "reference", record=rec, components=comp)
     atomic_write_text(out / "compare.json", json.dumps(metrics, indent=2) + "\n")
-    scenario = f"record {args.record}, components {args.components}, T0 {args.T0} s"
-    write_report(mj, ref, structure, metrics, out, scenario=scenario)
-    failed = [n for n, r in (("mujoco", mj), ("reference", ref)) if not r.success]
-    for n in failed:
-        r = mj if n == "mujoco" else ref
-        print(f"fps-mj compare: {n} run failed: {r.message}", file=sys.stderr)
-    if failed:
-        return 2
-    q = metrics["quantities"]
-    print("  ".join(f"{k}: {100 * v['peak_error']:+.1f}% (nrmse {100 * v['nrmse']:.1f}%)"
-                    for k, v in q.items()) + f" -> {out / 'report.md'}")
-    return 0
-
-
-def register(subparsers) -> None:
-    from fps_mj.cli.main import add_scenario_arguments
-
-    p = subparsers.add_parser("compare", help="run MuJoCo and the reference on one scenario")
-    add_scenario_arguments(p, engine=False)
-    p.add_argument("--against", choices=("IV", "physical"), default="IV",
-                   help="reference case that MuJoCo is held against (default IV)")
-    p.add_argument("--out", required=True, help="output folder")
-    p.set_defaults(func=_cmd_compare)
+    scenario = f"record {rec}, components {comp}; {run.structure.describe()}"
+    write_report(mj, ref, run.structure, metrics, out, scenario=scenario)
+    return out / "report.md"

@@ -34,62 +34,62 @@ status ``failed`` and its message; the sweep goes on.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
-import hashlib
 import io
 import itertools
 import json
 import math
 import os
-import signal
-import sys
 import time
 import tomllib
 from pathlib import Path
 from typing import Callable
 
+from fps_mj import engines as _engines
+from fps_mj.core.errors import InputError
+from fps_mj.core.params import describe
 from fps_mj.core.results import PEAK_KEYS, Status, atomic_write_text
+from fps_mj.core.runspec import MotionSpec, RunSpec, key_of
+from fps_mj.core.structure import Structure
 
 __all__ = [
     "SweepError", "SweepSpec", "SweepProgress", "SweepReport", "load_spec", "spec_from_dict",
-    "expand_runs", "run_sweep", "read_journal", "results_columns", "register",
+    "expand_runs", "run_sweep", "read_journal", "results_columns", "run_spec",
 ]
 
-#: Engines and the reference model cases (INTERFACE.md).
-ENGINES = ("reference", "mujoco")
-CASES = ("I", "II", "III", "IV", "physical")
+#: Engines and the reference model cases (from the engine registry).
+ENGINES = tuple(_engines.ENGINES)
+CASES = _engines.get("reference").cases()
 
-#: The fixed leading columns of results.csv (INTERFACE.md).
+#: The fixed leading columns of results.csv (docs/interface.md).
 CORE_COLUMNS = ("record", "components", "T0", "alpha", "beta", "engine", "case")
 #: Status columns, after the other swept parameters.
 STATUS_COLUMNS = ("status", "message", "wall_s")
 
-#: The core axes of a sweep and their defaults (the paper's, PHYSICS.md §1).
-_CORE_DEFAULTS = {"components": ["xyz"], "T0": [0.5], "alpha": [0.2], "beta": [7.0]}
+_CORE = ("T0", "alpha", "beta")
+#: The core axes of a sweep and their defaults (the fields' defaults: the paper's values).
+_CORE_DEFAULTS = {"components": [MotionSpec().components],
+                  **{k: [getattr(Structure(), k)] for k in _CORE}}
 
-#: Every other parameter a run takes, its default and its unit (the ``simulate`` options).
-#: ``kv = None`` means the Structure's default (W / 0.1 mm); ``duration = None`` the record's.
-PARAMS = {
-    "xi": (0.05, "[-] structural damping ratio"),
-    "mu": (0.07, "[-] friction coefficient"),
-    "R": (1.0, "[m] dish radius"),
-    "e": (0.9, "[-] restitution of the gap model"),
-    "kv": (None, "[N/m] gap-element normal stiffness"),
-    "m_s": (1.0e5, "[kg] superstructure mass"),
-    "scale": (1.0, "[-] record scale factor"),
-    "duration": (None, "[s] simulated time"),
-    "ub0": (0.0, "[m] initial isolator displacement x"),
-    "output_dt": (0.005, "[s] output sample interval"),
-    "pulse_axis": ("x", "axis of the 'pulse' record"),
-    "pulse_amp": (0.5, "[g] amplitude of the 'pulse' record"),
-    "pulse_period": (1.0, "[s] period of the 'pulse' record"),
-}
-_STRING_PARAMS = ("pulse_axis",)
+#: Every other parameter a run takes (the ``simulate`` options), generated from the fields of
+#: Structure, MotionSpec and RunSpec: name -> ParamInfo (default, unit, help).
+PARAM_INFO = {pi.name: pi for cls in (Structure, MotionSpec, RunSpec) for pi in describe(cls)
+              if pi.sweep and pi.name not in _CORE}
+#: name -> (default, "[unit] help"); ``kv = None`` means the Structure's default (W / 0.1 mm),
+#: ``duration = None`` the record's.
+PARAMS = {n: (pi.default, f"[{pi.unit}] {pi.doc}" if pi.unit else pi.doc)
+          for n, pi in PARAM_INFO.items()}
+_STRING_PARAMS = tuple(n for n, pi in PARAM_INFO.items() if pi.kind is str)
 #: Parameters that change the ground motion (the client loads one motion per combination).
-_MOTION_PARAMS = ("scale", "duration", "pulse_axis", "pulse_amp", "pulse_period")
-_STRUCTURE_PARAMS = ("xi", "mu", "R", "e", "kv", "m_s")
+_MOTION_PARAMS = tuple(pi.name for pi in describe(MotionSpec) if pi.sweep)
+_STRUCTURE_PARAMS = tuple(pi.name for pi in describe(Structure) if pi.name not in _CORE)
+
+
+def _setting_info(engine: str) -> dict:
+    """The settings an engine takes in a sweep (``[mujoco]`` table keys): name -> ParamInfo."""
+    return {pi.name: pi for pi in describe(_engines.get(engine).settings_type()) if pi.sweep}
+
 
 #: Most runs in one task, per engine: a reference run takes ~0.05-0.5 s, so 20 of them make a
 #: task of a few seconds (Dask's overhead, ~1 ms a task, is then negligible) while a killed
@@ -101,10 +101,10 @@ _RESULTS = "results.csv"
 _SPEC_COPY = "spec.toml"
 _SPEC_JSON = "sweep.json"
 _LOCK = ".sweep.lock"
-_JOURNAL_VERSION = 1
+_JOURNAL_VERSION = 2  # 2: row keys are RunSpec.key(); engine settings columns
 
 
-class SweepError(ValueError):
+class SweepError(InputError):
     """A bad sweep spec, output folder or cluster; the message names the key, file or address."""
 
 
@@ -157,6 +157,8 @@ class SweepSpec:
         }
 
     def _all_params(self) -> dict:
+        """Every common parameter (its default unless the spec names it), and the engine
+        settings the spec names (``"<engine>.<name>"``)."""
         out = {k: (d,) for k, (d, _) in PARAMS.items()}
         out.update(self.params)
         return out
@@ -169,6 +171,24 @@ def _values(name: str, raw, *, kind: str = "float") -> tuple:
         raise SweepError(f"{name}: empty list")
     out = []
     for item in items:
+        if kind == "bool":
+            if not isinstance(item, bool):
+                raise SweepError(f"{name}: expected true or false, got {item!r}", argument=name)
+            out.append(item)
+            continue
+        if kind == "int":
+            if isinstance(item, bool) or not isinstance(item, int):
+                raise SweepError(f"{name}: expected a whole number, got {item!r}",
+                                 argument=name)
+            out.append(item)
+            continue
+        if kind == "tuple":
+            if not isinstance(item, list) or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) for x in item):
+                raise SweepError(f"{name}: expected a list of numbers per value, got "
+                                 f"{item!r}", argument=name)
+            out.append(tuple(float(x) for x in item))
+            continue
         if kind == "str":
             if not isinstance(item, str) or not item.strip():
                 raise SweepError(f"{name}: expected a string, got {item!r}")
@@ -200,6 +220,8 @@ def _values(name: str, raw, *, kind: str = "float") -> tuple:
                 pass
         raise SweepError(f"{name}: expected a number, a list or a range start:stop:num, got "
                          f"{item!r}")
+    if kind in ("bool", "int", "tuple"):
+        return tuple(dict.fromkeys(out))
     bad = [v for v in out if isinstance(v, float) and not math.isfinite(v)]
     if bad:
         raise SweepError(f"{name}: values must be finite, got {bad[0]!r}")
@@ -252,8 +274,9 @@ def spec_from_dict(data: dict, *, base_dir: str | os.PathLike = ".",
     SweepError
         An unknown key or a bad value; the message names the key.
     """
-    allowed = {"records", "runs", *_CORE_DEFAULTS, *PARAMS}
-    unknown = sorted(set(data) - allowed)
+    allowed = {"records", "runs", *_CORE_DEFAULTS, *PARAMS, *ENGINES}
+    unknown = sorted(k for k in set(data) - allowed
+                     if k.split(".", 1)[0] not in ENGINES or "." not in k)
     if unknown:
         raise SweepError(f"unknown key(s) {unknown} in the sweep spec; known keys: "
                          f"{', '.join(sorted(allowed))}")
@@ -272,6 +295,32 @@ def spec_from_dict(data: dict, *, base_dir: str | os.PathLike = ".",
         if name in data:
             params[name] = _values(name, data[name],
                                    kind="str" if name in _STRING_PARAMS else "float")
+    for engine in ENGINES:
+        table = dict(data.get(engine) or {})
+        if engine in data and not isinstance(data[engine], dict):
+            raise SweepError(f"{engine}: expected a table of settings, e.g. [{engine}] "
+                             f"timestep = [5e-4, 1e-3]", argument=engine)
+        table.update({k.split(".", 1)[1]: v for k, v in data.items()
+                      if k.startswith(engine + ".")})
+        known = _setting_info(engine)
+        for key, raw in table.items():
+            if key not in known:
+                raise SweepError(f"{engine}.{key}: unknown setting of engine {engine!r}; "
+                                 f"known: {', '.join(known)}", argument=f"{engine}.{key}")
+            pi = known[key]
+            kind = {str: "str", int: "int", bool: "bool", tuple: "tuple"}.get(pi.kind, "float")
+            vals = _values(f"{engine}.{key}", raw, kind=kind)
+            if pi.choices is not None:
+                bad = [v for v in vals if v not in pi.choices]
+                if bad:
+                    raise SweepError(f"{engine}.{key} must be one of {', '.join(pi.choices)}, "
+                                     f"got {bad[0]!r}", argument=f"{engine}.{key}")
+            params[f"{engine}.{key}"] = vals
+    names = {e for e, _ in runs}
+    unused = sorted(k for k in params if "." in k and k.split(".", 1)[0] not in names)
+    if unused:
+        raise SweepError(f"{unused[0]}: settings of an engine that no run uses (runs: "
+                         f"{', '.join(sorted(names))})", argument=unused[0])
     base_dir = str(Path(base_dir).resolve())
     if text is None:
         text = _to_toml(data)
@@ -358,34 +407,74 @@ def expand_records(spec: SweepSpec) -> list[tuple[str, str]]:
     return list(dict.fromkeys(out))
 
 
+def _motion_spec(run: dict) -> MotionSpec:
+    return MotionSpec(record=run["record_spec"], components=run["components"],
+                      label=run["record"], **{k: run[k] for k in _MOTION_PARAMS})
+
+
+def run_spec(run: dict) -> RunSpec:
+    """The :class:`RunSpec` of one row of the sweep (a dict of :func:`expand_runs`)."""
+    structure = Structure(**{k: run[k] for k in (*_CORE, *_STRUCTURE_PARAMS)})
+    motion = _motion_spec(run)
+    engine = run["engine"]
+    settings = None
+    pairs = {k.split(".", 1)[1]: v for k, v in run.items()
+             if k.startswith(engine + ".") and v is not None}
+    if pairs:
+        settings = dataclasses.replace(_engines.get(engine).settings_type()(), **pairs)
+    case = run["case"] if _engines.get(engine).cases() else None
+    return RunSpec(structure=structure, motion=motion, engine=engine, case=case,
+                   settings=settings, ub0=run["ub0"], output_dt=run["output_dt"])
+
+
 def run_key(run: dict) -> str:
-    """Hash of a run's parameters (everything but the record's resolved path)."""
-    ident = {k: v for k, v in run.items() if k not in ("record_spec", "key")}
-    blob = json.dumps(ident, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+    """The row key: :meth:`RunSpec.key` of the run (the record by its label, not its path).
+
+    A row whose values make no valid RunSpec (a non-physical parameter: it fails when it
+    runs, and the sweep goes on) is keyed by the same description, built from the row.
+    """
+    try:
+        return run_spec(run).key()
+    except InputError:
+        engine = run["engine"]
+        desc = {"engine": engine, "case": run["case"] if engine != "mujoco" else None,
+                **{k: run[k] for k in (*_CORE, *_STRUCTURE_PARAMS)},
+                "record": run["record"], "components": run["components"],
+                **{k: run[k] for k in (*_MOTION_PARAMS, "ub0", "output_dt")},
+                **{k: v for k, v in run.items() if k.startswith(engine + ".")
+                   and v is not None}}
+        return key_of(desc)
 
 
 def expand_runs(spec: SweepSpec) -> list[dict]:
     """Every run of the sweep, in table order, each a dict with its ``key``.
 
-    Order: record, components, (engine, case), the other parameters, alpha, beta, T0 (T0
-    fastest), so that the runs of one spectrum are adjacent.
+    Order: record, components, (engine, case), the other parameters, the engine's settings,
+    alpha, beta, T0 (T0 fastest), so that the runs of one spectrum are adjacent. A run of one
+    engine has no value (None) for the settings of the other.
+
+    A combination of values that is not a valid run (a non-physical parameter) is still a row:
+    it fails when it runs, with its message, and the sweep goes on.
     """
     params = spec._all_params()
     names = list(PARAMS)
+    setting_names = [k for k in params if "." in k]
     runs = []
     seen = set()
     for (label, resolved), comp, (engine, case), extra in itertools.product(
             expand_records(spec), spec.components, spec.runs,
             itertools.product(*(params[n] for n in names))):
-        for alpha, beta, T0 in itertools.product(spec.alpha, spec.beta, spec.T0):
-            run = {"record": label, "record_spec": resolved, "components": comp, "T0": T0,
-                   "alpha": alpha, "beta": beta, "engine": engine, "case": case,
-                   **dict(zip(names, extra))}
-            run["key"] = run_key(run)
-            if run["key"] not in seen:
-                seen.add(run["key"])
-                runs.append(run)
+        own = [k for k in setting_names if k.startswith(engine + ".")]
+        for sv in itertools.product(*(params[k] for k in own)):
+            for alpha, beta, T0 in itertools.product(spec.alpha, spec.beta, spec.T0):
+                run = {"record": label, "record_spec": resolved, "components": comp, "T0": T0,
+                       "alpha": alpha, "beta": beta, "engine": engine, "case": case,
+                       **dict(zip(names, extra)), **dict.fromkeys(setting_names),
+                       **dict(zip(own, sv))}
+                run["key"] = run_key(run)
+                if run["key"] not in seen:
+                    seen.add(run["key"])
+                    runs.append(run)
     return runs
 
 
@@ -393,8 +482,8 @@ def results_columns(spec: SweepSpec) -> list[str]:
     """Columns of results.csv: INTERFACE.md's, the other parameters named in the spec, then
     ``cpu_s`` (CPU time of the run's thread [s]; below wall_s when the cores are shared) and
     ``key``."""
-    return [*CORE_COLUMNS, *(n for n in PARAMS if n in spec.params), *STATUS_COLUMNS,
-            *PEAK_KEYS, "cpu_s", "key"]
+    return [*CORE_COLUMNS, *(n for n in PARAMS if n in spec.params),
+            *(n for n in spec.params if "." in n), *STATUS_COLUMNS, *PEAK_KEYS, "cpu_s", "key"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -407,11 +496,7 @@ def _motion_key(run: dict) -> tuple:
 
 
 def _load_motion(run: dict):
-    from fps_mj.core.ground_motion import load_record
-
-    return load_record(run["record_spec"], components=run["components"], scale=run["scale"],
-                       duration=run["duration"], pulse_axis=run["pulse_axis"],
-                       pulse_amp_g=run["pulse_amp"], pulse_period=run["pulse_period"])
+    return _motion_spec(run).load()
 
 
 def _one_line(exc: BaseException) -> str:
@@ -429,15 +514,9 @@ def _failed_row(run: dict, message: str, wall_s: float = float("nan"),
 
 def _run_one(run: dict, motion) -> dict:
     """One run on an already loaded motion; never raises (a failure becomes a failed row)."""
-    from fps_mj.cli.main import run_engine
-    from fps_mj.core.structure import Structure
-
     t0, c0 = time.perf_counter(), time.thread_time()
     try:
-        structure = Structure(T0=run["T0"], alpha=run["alpha"], beta=run["beta"],
-                              **{n: run[n] for n in _STRUCTURE_PARAMS})
-        result = run_engine(run["engine"], run["case"], structure, motion, ub0=run["ub0"],
-                            output_dt=run["output_dt"])
+        result = _engines.simulate(run_spec(run), motion)
     except Exception as exc:  # noqa: BLE001 - any failure is recorded for this run
         return _failed_row(run, _one_line(exc), time.perf_counter() - t0,
                            time.thread_time() - c0)
@@ -470,16 +549,8 @@ def _warm_worker(engines: tuple) -> str:
     numba's cache load (~0.35 s a process) is not counted in a run's wall_s."""
     from fps_mj import __version__
 
-    if "reference" in engines:
-        import reference_solver
-
-        from fps_mj.core.ground_motion import free
-        from fps_mj.core.structure import Structure
-
-        reference_solver.simulate(Structure(), free(0.05), case="IV")
-        reference_solver.simulate(Structure(T0=0.0), free(0.05), case="physical")
-    if "mujoco" in engines:
-        from fps_mj.engines import mujoco as mujoco_engine  # noqa: F401 - imports MuJoCo and its numba loop
+    for name in engines:
+        _engines.get(name).warm()
     return __version__
 
 
@@ -578,8 +649,9 @@ def _prepare_dir(spec: SweepSpec, out: Path, *, overwrite: bool) -> None:
                         keys += sorted(k for k in {*old["params"], *ident["params"]}
                                        if old["params"].get(k) != ident["params"].get(k))
                     diff = f" (differs in: {', '.join(keys)})"
-                raise SweepError(f"--out {out}: holds {what}{diff}; use another --out, or "
-                                 f"--overwrite to discard its results")
+                raise SweepError(f"out {out}: holds {what}{diff}; use another output "
+                                 f"folder, or overwrite to discard its results",
+                                 argument="out", value=str(out))
             for name in (_JOURNAL, _RESULTS):
                 (out / name).unlink(missing_ok=True)
             plots = out / "plots"
@@ -606,7 +678,8 @@ class _DirLock:
             fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             self._fh.close()
-            raise SweepError(f"--out {out}: another fps-mj sweep is writing to it") from None
+            raise SweepError(f"out {out}: another fps-mj sweep is writing to it",
+                             argument="out", value=str(out)) from None
 
     def release(self) -> None:
         self._fh.close()
@@ -706,13 +779,14 @@ def _open_client(workers: int | None, scheduler: str | None, processes: bool):
         try:
             client = Client(scheduler, timeout="20s")
         except (OSError, TimeoutError) as exc:
-            raise SweepError(f"--scheduler {scheduler}: cannot connect ({_one_line(exc)})") \
-                from None
+            raise SweepError(f"scheduler {scheduler}: cannot connect ({_one_line(exc)})",
+                             argument="scheduler", value=scheduler) from None
         try:
             client.wait_for_workers(1, timeout=60)
         except TimeoutError:
             client.close()
-            raise SweepError(f"--scheduler {scheduler}: no worker joined within 60 s") from None
+            raise SweepError(f"scheduler {scheduler}: no worker joined within 60 s",
+                             argument="scheduler", value=scheduler) from None
         return client, None
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
@@ -730,7 +804,7 @@ def _check_workers(client, scheduler: str | None, engines: tuple) -> int:
     worker (:func:`_warm_worker`)."""
     from fps_mj import __version__
 
-    where = f"--scheduler {scheduler}" if scheduler else "the local cluster"
+    where = f"scheduler {scheduler}" if scheduler else "the local cluster"
     try:
         versions = client.run(_worker_version)
     except Exception as exc:  # noqa: BLE001 - a worker without fps-mj fails to unpickle
@@ -789,9 +863,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
     SweepReport
     """
     if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise SweepError(f"--workers must be a whole number >= 1, got {workers!r}")
+        raise SweepError(f"workers must be a whole number >= 1, got {workers!r}",
+                         argument="workers", value=workers)
     if batch is not None and (not isinstance(batch, int) or batch < 1):
-        raise SweepError(f"--batch must be a whole number >= 1, got {batch!r}")
+        raise SweepError(f"batch must be a whole number >= 1, got {batch!r}",
+                         argument="batch", value=batch)
     wall0 = time.perf_counter()
     out = Path(out_dir)
     runs = expand_runs(spec)
@@ -910,163 +986,3 @@ def _compute(todo, rows, out, columns, runs, *, workers, scheduler, batch, proce
         return computed_runs + len(failed_now), compute_s, nworkers
     finally:
         journal.close()
-
-
-# --------------------------------------------------------------------------------------------
-# Command line
-# --------------------------------------------------------------------------------------------
-
-_FLAG_KEYS = {  # flag dest -> spec key
-    "T0": "T0", "alpha": "alpha", "beta": "beta", "xi": "xi", "mu": "mu", "R": "R", "e": "e",
-    "kv": "kv", "m_s": "m_s", "scale": "scale", "duration": "duration", "ub0": "ub0",
-    "output_dt": "output_dt", "pulse_amp": "pulse_amp", "pulse_period": "pulse_period",
-}
-
-
-def _split(text: str) -> list[str]:
-    return [s.strip() for s in text.split(",") if s.strip()]
-
-
-def _numbers(text: str) -> list:
-    """Comma-separated numbers and ranges from a flag: numbers as floats, ranges as text."""
-    out = []
-    for s in _split(text):
-        try:
-            out.append(float(s))
-        except ValueError:
-            out.append(s)  # a range start:stop:num, or a bad value that the spec check names
-    return out
-
-
-def _overrides_from_args(args: argparse.Namespace) -> dict:
-    data: dict = {}
-    records = []
-    if args.records:
-        records += _split(args.records)
-    if args.record:
-        records += list(args.record)
-    if records:
-        data["records"] = records
-    if args.components:
-        data["components"] = _split(args.components)
-    for dest, key in _FLAG_KEYS.items():
-        v = getattr(args, dest)
-        if v is not None:
-            data[key] = _numbers(v)
-    if args.pulse_axis:
-        data["pulse_axis"] = _split(args.pulse_axis)
-    if args.cases or args.engines:
-        engines = _split(args.engines) if args.engines else ["reference"]
-        cases = _split(args.cases) if args.cases else ["IV"]
-        data["runs"] = []
-        for engine in engines:
-            if engine == "mujoco":
-                data["runs"].append({"engine": "mujoco"})
-            else:
-                data["runs"] += [{"engine": engine, "case": c} for c in cases]
-    return data
-
-
-def _format_s(s: float | None) -> str:
-    if s is None or not math.isfinite(s):
-        return "?"
-    s = int(round(s))
-    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else \
-        f"{s // 60}m{s % 60:02d}s" if s >= 60 else f"{s}s"
-
-
-def _stderr_progress():
-    tty = sys.stderr.isatty()
-    last = [0.0]
-
-    def show(p: SweepProgress) -> None:
-        now = time.perf_counter()
-        final = p.done >= p.total
-        if not tty and not final and now - last[0] < 5.0 and p.eta_s is not None:
-            return  # a log file gets a line every 5 s at most
-        last[0] = now
-        pct = 100.0 * p.done / max(p.total, 1)
-        line = (f"sweep: {p.done}/{p.total} runs ({pct:.0f} %), {p.failed} failed, "
-                f"{p.workers} workers, {_format_s(p.elapsed_s)} elapsed, "
-                f"~{_format_s(p.eta_s)} left")
-        if tty:
-            print("\r" + line + "\033[K", end="\n" if final else "", file=sys.stderr,
-                  flush=True)
-        else:
-            print(line, file=sys.stderr, flush=True)
-
-    return show
-
-
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    # SweepError is a ValueError: fps_mj.cli.main prints it as a one-line error, exit 2
-    overrides = _overrides_from_args(args)
-
-    def _terminate(signum, frame):  # SIGTERM (a batch system's time limit) as Ctrl-C: clean up
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
-        if args.spec:
-            spec = load_spec(args.spec, overrides=overrides)
-        else:
-            if "records" not in overrides:
-                raise SweepError("give a SPEC.toml, or declare the sweep with flags "
-                                 "(at least --records)")
-            spec = spec_from_dict(overrides, base_dir=Path.cwd())
-        report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                           overwrite=args.overwrite, batch=args.batch, plots=args.plots,
-                           progress=_stderr_progress())
-    except KeyboardInterrupt:
-        print(f"\nfps-mj sweep: interrupted; finished runs are kept in {args.out}/{_JOURNAL}: "
-              f"rerun the same command to resume", file=sys.stderr)
-        return 130
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    print(f"{report.total} runs: {report.computed} computed, {report.reused} reused, "
-          f"{report.failed} failed; {report.wall_s:.1f} s -> {Path(args.out) / _RESULTS}"
-          + (f" and {len(report.plots)} plots" if report.plots else ""))
-    if report.failed:
-        print(f"fps-mj sweep: {report.failed} of {report.total} runs failed (status and message "
-              f"in {Path(args.out) / _RESULTS}); rerun to retry them", file=sys.stderr)
-        return 1
-    return 0
-
-
-def register(subparsers) -> None:
-    """Add the ``sweep`` subcommand to the ``fps-mj`` parser."""
-    p = subparsers.add_parser(
-        "sweep", help="run a parameter sweep (records x periods x cases) in parallel",
-        description="Run a sweep declared in SPEC.toml and/or with flags. Lists are "
-                    "comma-separated; numbers may be ranges start:stop:num (e.g. --T0 0.1:3:20). "
-                    "Flags replace the keys of SPEC.toml. Rerunning the same command resumes.")
-    p.add_argument("spec", nargs="?", help="sweep spec (TOML); optional if flags declare it")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--workers", type=int, default=None,
-                   help="worker processes of the local cluster (default: every core)")
-    p.add_argument("--scheduler", default=None,
-                   help="address of a running Dask scheduler, e.g. tcp://host:8786")
-    p.add_argument("--batch", type=int, default=None, help="most runs in one task (default auto)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="discard the results of a different sweep found in --out")
-    p.add_argument("--plots", dest="plots", action="store_true", default=True,
-                   help="write figures into OUT/plots (default)")
-    p.add_argument("--no-plots", dest="plots", action="store_false", help="no figures")
-    g = p.add_argument_group("sweep declared with flags")
-    g.add_argument("--records", default=None,
-                   help="comma-separated built-in names, files or folders")
-    g.add_argument("--record", action="append", default=None,
-                   help="one record, e.g. X.AT2,Y.AT2,Z.AT2 (repeatable)")
-    g.add_argument("--components", default=None, help="variants, e.g. x,xy,xyz")
-    g.add_argument("--cases", default=None, help="reference cases, e.g. I,IV (default IV)")
-    g.add_argument("--engines", default=None, help="reference,mujoco (default reference)")
-    for dest, key in _FLAG_KEYS.items():
-        if dest in ("T0", "alpha", "beta"):
-            unit = {"T0": "[s] fixed-base period", "alpha": "[-] mass ratio m_b/m_s",
-                    "beta": "[-] vertical/lateral frequency ratio"}[dest]
-        else:
-            unit = PARAMS[key][1]
-        g.add_argument(f"--{dest.replace('_', '-')}", dest=dest, default=None,
-                       help=f"{unit}: value(s) or start:stop:num")
-    g.add_argument("--pulse-axis", default=None, help="axis/axes of the 'pulse' record")
-    p.set_defaults(func=_cmd_sweep)

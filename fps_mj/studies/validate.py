@@ -16,33 +16,33 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import sys
 from pathlib import Path
 
-from fps_mj.core import ground_motion as gm
 from fps_mj.core.results import atomic_write_text
+from fps_mj.core.runspec import MotionSpec, RunSpec
 from fps_mj.core.structure import Structure
 
 
 @dataclasses.dataclass(frozen=True)
 class Scenario:
-    """One validation scenario: a structure, a motion and the reference case it is held to."""
+    """One validation scenario: a run (structure, motion) and the reference case it is held
+    to."""
 
     name: str
-    structure: Structure
-    record: str
+    run: RunSpec
     against: str  # "IV" or "physical"
-    components: str = "xyz"
-    duration: float | None = None
-    pulse: tuple = ()  # (axis, amp_g, period) for record "pulse"
+
+    @property
+    def structure(self) -> Structure:
+        return self.run.structure
 
     def motion(self):
-        kw = {}
-        if self.pulse:
-            kw = dict(pulse_axis=self.pulse[0], pulse_amp_g=self.pulse[1],
-                      pulse_period=self.pulse[2])
-        return gm.load_record(self.record, components=self.components,
-                              duration=self.duration, **kw)
+        return self.run.motion.load()
+
+
+def scenario(name: str, structure: Structure, against: str, **motion) -> Scenario:
+    return Scenario(name, RunSpec(structure=structure, motion=MotionSpec(**motion),
+                                  engine="mujoco"), against)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,16 +57,16 @@ class Check:
 #: The fixed suite. Lateral impulse: the paper's Fig. 4 parameters (T0 = 0.5 s, beta = 7,
 #: alpha = 0.2, and the rigid superstructure), driven by one full sine cycle of 1 g, 0.5 s.
 #: Uplift: a vertical full sine of 1.5 g, 0.5 s lifts the bearing off (beyond g).
+_IMPULSE = dict(record="pulse", duration=6.0, pulse_axis="x", pulse_amp=1.0,
+                pulse_period=0.5)
+_UPLIFT_PULSE = dict(record="pulse", duration=2.5, pulse_axis="z", pulse_amp=1.5,
+                     pulse_period=0.5)
 SCENARIOS = (
-    Scenario("impulse, T0 0.5 s", Structure(), "pulse", "IV", duration=6.0,
-             pulse=("x", 1.0, 0.5)),
-    Scenario("impulse, rigid", Structure(T0=0.0), "pulse", "IV", duration=6.0,
-             pulse=("x", 1.0, 0.5)),
-    Scenario("corralitos xyz, T0 0.5 s", Structure(), "corralitos", "IV"),
-    Scenario("uplift pulse, rigid", Structure(T0=0.0), "pulse", "physical", duration=2.5,
-             pulse=("z", 1.5, 0.5)),
-    Scenario("uplift pulse, T0 0.5 s", Structure(), "pulse", "physical", duration=2.5,
-             pulse=("z", 1.5, 0.5)),
+    scenario("impulse, T0 0.5 s", Structure(), "IV", **_IMPULSE),
+    scenario("impulse, rigid", Structure(T0=0.0), "IV", **_IMPULSE),
+    scenario("corralitos xyz, T0 0.5 s", Structure(), "IV", record="corralitos"),
+    scenario("uplift pulse, rigid", Structure(T0=0.0), "physical", **_UPLIFT_PULSE),
+    scenario("uplift pulse, T0 0.5 s", Structure(), "physical", **_UPLIFT_PULSE),
 )
 
 _NO_UPLIFT = (("ub_peak", 0.02), ("V_peak", 0.03), ("N_max", 0.03), ("ub_nrmse", 0.05))
@@ -93,7 +93,7 @@ def _error(quantity: str, mj, ref, metrics) -> float:
     if quantity == "uplift_time":
         a, b = mj.peaks["uplift_s"], ref.peaks["uplift_s"]
         return (a - b) / b if b > 0 else float("inf")
-    raise ValueError(f"unknown check quantity {quantity!r}")
+    raise KeyError(f"unknown check quantity {quantity!r}")
 
 
 def run_validation(checks=None, scenarios=None, *, progress=None) -> list[dict]:
@@ -123,7 +123,7 @@ def run_validation(checks=None, scenarios=None, *, progress=None) -> list[dict]:
         s = by_name[name]
         if progress:
             progress(name)
-        mj, ref, metrics = run_compare(s.structure, s.motion(), against=s.against)
+        mj, ref, metrics = run_compare(s.run, against=s.against)
         for c in (c for c in checks if c.scenario == name):
             ok_runs = mj.success and ref.success
             err = _error(c.quantity, mj, ref, metrics) if ok_runs else float("nan")
@@ -150,16 +150,8 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _cmd_validate(args) -> int:
-    rows = run_validation(progress=lambda n: print(f"running {n} ...", file=sys.stderr))
-    print(format_table(rows))
-    if args.out:
-        atomic_write_text(Path(args.out) / "validation.json",
-                          json.dumps({"checks": rows}, indent=2) + "\n")
-    return 0 if all(r["passed"] for r in rows) else 1
-
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser("validate", help="run the fixed validation suite (PASS/FAIL)")
-    p.add_argument("--out", default=None, help="also write validation.json into this folder")
-    p.set_defaults(func=_cmd_validate)
+def write_validation(rows: list[dict], out_dir) -> Path:
+    """Write the rows as ``validation.json`` into ``out_dir``."""
+    out = Path(out_dir) / "validation.json"
+    atomic_write_text(out, json.dumps({"checks": rows}, indent=2) + "\n")
+    return out

@@ -1,0 +1,155 @@
+"""Command-line options generated from the dataclass fields (one place for every parameter).
+
+:func:`add_run_arguments` adds the scenario flags of ``simulate``, ``compare``, ``view`` and
+``mjviewer`` from the fields of :class:`~fps_mj.core.runspec.RunSpec`,
+:class:`~fps_mj.core.structure.Structure` and :class:`~fps_mj.core.runspec.MotionSpec`,
+plus one ``--<engine> KEY=VALUE`` option per engine for its settings;
+:func:`run_from_args` builds the :class:`~fps_mj.core.runspec.RunSpec` back.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from fps_mj import engines
+from fps_mj.core.errors import InputError
+from fps_mj.core.params import ParamInfo, describe, info, replace_from_strings
+from fps_mj.core.runspec import MotionSpec, RunSpec
+from fps_mj.core.structure import Structure
+
+#: Fields whose flags differ from ``--<name>`` (none today: flags are the field names).
+_SCENARIO_TYPES = (Structure, MotionSpec)
+
+
+def flag_of(name: str) -> str:
+    """The flag of a library argument name (``pulse_amp`` -> ``--pulse-amp``; an engine
+    setting ``timestep`` is reached through ``--mujoco timestep=...``)."""
+    return "--" + name.replace("_", "-")
+
+
+def add_param(p, pi: ParamInfo, **kw) -> None:
+    """Add the flag of one described field (its name, type, default, choices and help)."""
+    kind = {float: float, int: int}.get(pi.kind, str)
+    if pi.kind is tuple:
+        kind = str
+    p.add_argument(pi.flag, dest=pi.name, type=kind, default=pi.default,
+                   choices=pi.choices, help=pi.help, **kw)
+
+
+def add_run_arguments(p: argparse.ArgumentParser, *, engine: bool = True, case: bool = True,
+                      record_required: bool = True) -> None:
+    """The scenario options shared by simulate, compare, view and mjviewer.
+
+    ``case=False`` still accepts ``--case`` (it stays valid for scripts) but says that the
+    subcommand does not use it.
+    """
+    if engine:
+        p.add_argument("--engine", choices=tuple(engines.ENGINES), default="reference",
+                       help="simulation engine (default: reference)")
+    ref = engines.get("reference")
+    p.add_argument("--case", choices=ref.cases(), default=ref.default_case,
+                   help=(info(RunSpec, "case").doc + "; not used by mujoco") if case
+                   else "not used by this subcommand (accepted for compatibility)")
+    for pi in describe(MotionSpec):
+        if pi.name == "record":
+            p.add_argument("--record", required=record_required,
+                           default=None if record_required else pi.default, help=pi.doc)
+        else:
+            add_param(p, pi)
+    for pi in describe(Structure):
+        add_param(p, pi)
+    for name in ("ub0", "output_dt"):
+        add_param(p, info(RunSpec, name))
+    g = p.add_argument_group("engine settings (KEY=VALUE, comma-separated or repeated)")
+    for name, eng in engines.ENGINES.items():
+        keys = ", ".join(pi.name for pi in describe(eng.settings_type()))
+        g.add_argument(f"--{name}", dest=f"settings_{name}", action="append", default=[],
+                       metavar="KEY=VALUE", help=f"{eng.doc}: {keys}")
+
+
+def parse_pairs(items: list[str], *, flag: str) -> dict[str, list[str]]:
+    """``["timestep=1e-3,dish=facets", "impratio=10"]`` -> ``{"timestep": ["1e-3"], ...}``.
+
+    Items are split at commas; an item without ``=`` continues the previous key's value list
+    (``timestep=5e-4,1e-3`` is two values of one key, for sweeps).
+    """
+    out: dict[str, list[str]] = {}
+    key = None
+    for item in items:
+        for part in item.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            if "=" in part:
+                key, value = (s.strip() for s in part.split("=", 1))
+                if not key:
+                    raise InputError(f"{flag}: expected KEY=VALUE, got {part!r}",
+                                     argument=flag.lstrip("-"), value=part)
+                out.setdefault(key, []).append(value)
+            elif key is None:
+                raise InputError(f"{flag}: expected KEY=VALUE, got {part!r}",
+                                 argument=flag.lstrip("-"), value=part)
+            else:
+                out[key].append(part)
+    return out
+
+
+def settings_from_args(args: argparse.Namespace, engine: str):
+    """The engine's settings from its ``--<engine> KEY=VALUE`` options (None: defaults)."""
+    items = getattr(args, f"settings_{engine}", None) or []
+    if not items:
+        return None
+    pairs = parse_pairs(items, flag=f"--{engine}")
+    many = [k for k, v in pairs.items() if len(v) > 1]
+    if many:
+        raise InputError(f"--{engine}: one value per setting in a single run, got "
+                         f"{many[0]}={','.join(pairs[many[0]])}", argument=many[0])
+    settings_type = engines.get(engine).settings_type()
+    return replace_from_strings(settings_type(), {k: v[0] for k, v in pairs.items()},
+                                where=f"--{engine}")
+
+
+def _values(args, cls) -> dict:
+    out = {}
+    for pi in describe(cls):
+        v = getattr(args, pi.name)
+        if pi.kind is tuple and isinstance(v, str):
+            v = pi.parse(v, where=pi.flag)
+        out[pi.name] = v
+    return out
+
+
+def run_from_args(args: argparse.Namespace, *, engine: str | None = None,
+                  strict: bool = True) -> RunSpec:
+    """The :class:`RunSpec` of the scenario options (``engine`` overrides ``--engine``).
+
+    With ``strict``, settings given for another engine than the run's are an error.
+    """
+    engine = engine or getattr(args, "engine", "reference")
+    for other in engines.ENGINES:
+        if strict and other != engine and getattr(args, f"settings_{other}", None):
+            raise InputError(f"--{other} settings given, but the engine is {engine}",
+                             argument=other)
+    structure = Structure(**_values(args, Structure))
+    motion = MotionSpec(**_values(args, MotionSpec))
+    case = args.case if engines.get(engine).cases() else None
+    return RunSpec(structure=structure, motion=motion, engine=engine, case=case,
+                   settings=settings_from_args(args, engine), ub0=args.ub0,
+                   output_dt=args.output_dt)
+
+
+def message_for_cli(exc: InputError) -> str:
+    """The error's message with library argument names written as flags."""
+    msg = exc.message
+    name = exc.argument
+    known = {pi.name for cls in (*_SCENARIO_TYPES, RunSpec) for pi in describe(cls)}
+    if name is None:
+        first = msg.split(" ", 1)[0].rstrip(":")
+        name = first if first in known else None
+    if name is not None and msg.startswith(name + " ") and "." not in name:
+        return flag_of(name) + msg[len(name):]
+    return msg
+
+
+__all__ = ["add_param", "add_run_arguments", "flag_of", "message_for_cli", "parse_pairs", "run_from_args",
+           "settings_from_args"]

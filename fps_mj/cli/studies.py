@@ -1,0 +1,288 @@
+"""The study subcommands: ``compare``, ``validate``, ``paper`` and ``sweep``.
+
+Each ``add_*`` function adds one parser and imports nothing heavy; its command imports the
+study when it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+
+from fps_mj import engines
+from fps_mj.core.errors import InputError
+from fps_mj.core.params import describe
+from fps_mj.core.runspec import MotionSpec, RunSpec
+from fps_mj.core.structure import Structure
+
+from . import options
+
+# --------------------------------------------------------------------------------------------
+# compare
+# --------------------------------------------------------------------------------------------
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from fps_mj.studies.compare import run_compare, write_compare
+
+    run = options.run_from_args(args, engine="mujoco", strict=False)
+    ref_settings = options.settings_from_args(args, "reference")
+    mj, ref, metrics = run_compare(run, against=args.against,
+                                   reference_settings=ref_settings)
+    report = write_compare(mj, ref, metrics, run, args.out)
+    failed = [(n, r) for n, r in (("mujoco", mj), ("reference", ref)) if not r.success]
+    for n, r in failed:
+        print(f"fps-mj compare: {n} run failed: {r.message}", file=sys.stderr)
+    if failed:
+        return 2
+    q = metrics["quantities"]
+    print("  ".join(f"{k}: {100 * v['peak_error']:+.1f}% (nrmse {100 * v['nrmse']:.1f}%)"
+                    for k, v in q.items()) + f" -> {report}")
+    return 0
+
+
+def add_compare(sub) -> None:
+    p = sub.add_parser("compare", help="run MuJoCo and the reference on one scenario")
+    options.add_run_arguments(p, engine=False, case=False)
+    p.add_argument("--against", choices=("IV", "physical"), default="IV",
+                   help="reference case that MuJoCo is held against (default IV)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_cmd_compare)
+
+
+# --------------------------------------------------------------------------------------------
+# validate
+# --------------------------------------------------------------------------------------------
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from fps_mj.studies.validate import format_table, run_validation, write_validation
+
+    rows = run_validation(progress=lambda n: print(f"running {n} ...", file=sys.stderr))
+    print(format_table(rows))
+    if args.out:
+        write_validation(rows, args.out)
+    return 0 if all(r["passed"] for r in rows) else 1
+
+
+def add_validate(sub) -> None:
+    p = sub.add_parser("validate", help="run the fixed validation suite (PASS/FAIL)")
+    p.add_argument("--out", default=None, help="also write validation.json into this folder")
+    p.set_defaults(func=_cmd_validate)
+
+
+# --------------------------------------------------------------------------------------------
+# paper
+# --------------------------------------------------------------------------------------------
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from fps_mj.studies import paper
+
+    structure = Structure(**{pi.name: getattr(args, pi.name) for pi in describe(Structure)})
+    out = paper.write_report(args.out, records=[r for r in args.records.split(",") if r],
+                             structure=structure, components=args.components,
+                             progress=lambda s: print(s, file=sys.stderr))
+    print(out)
+    return 0
+
+
+def add_paper(sub) -> None:
+    p = sub.add_parser("paper", help="the paper's comparison of cases I-III against IV "
+                                     "(writes paper_comparison.md)")
+    p.add_argument("--out", default="docs", help="folder for paper_comparison.md")
+    p.add_argument("--records", default="corralitos,elcentro,pacoima",
+                   help="comma-separated record specs (default: the built-in three)")
+    p.add_argument("--components", default="xyz", help="ground-motion components that act")
+    for pi in describe(Structure):
+        if pi.name != "T0":  # T0 is the axis of the study
+            options.add_param(p, pi)
+    p.set_defaults(func=_cmd_paper)
+
+
+# --------------------------------------------------------------------------------------------
+# sweep
+# --------------------------------------------------------------------------------------------
+
+_CORE_FLAGS = ("T0", "alpha", "beta")
+
+
+def _sweep_flag_params():
+    """Sweep flags from the fields: (name, ParamInfo) of every number a flag can list."""
+    for cls in (Structure, MotionSpec, RunSpec):
+        for pi in describe(cls):
+            if pi.sweep and pi.kind is not str:
+                yield pi.name, pi
+
+
+def _split(text: str) -> list[str]:
+    return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def _numbers(text: str) -> list:
+    """Comma-separated numbers and ranges from a flag: numbers as floats, ranges as text."""
+    out = []
+    for s in _split(text):
+        try:
+            out.append(float(s))
+        except ValueError:
+            out.append(s)  # a range start:stop:num, or a bad value that the spec check names
+    return out
+
+
+def _setting_values(engine: str, key: str, values: list[str]) -> list:
+    """Typed values of an engine setting given on the command line."""
+    known = {pi.name: pi for pi in describe(engines.get(engine).settings_type())}
+    if key not in known:
+        raise InputError(f"--{engine}: unknown setting {key!r}; known: {', '.join(known)}",
+                         argument=engine, value=key)
+    pi = known[key]
+    if pi.kind is float:
+        return _numbers(",".join(values))
+    return [pi.parse(v, where=f"--{engine}") for v in values]
+
+
+def _overrides_from_args(args: argparse.Namespace) -> dict:
+    data: dict = {}
+    records = []
+    if args.records:
+        records += _split(args.records)
+    if args.record:
+        records += list(args.record)
+    if records:
+        data["records"] = records
+    if args.components:
+        data["components"] = _split(args.components)
+    for name, _pi in _sweep_flag_params():
+        v = getattr(args, name)
+        if v is not None:
+            data[name] = _numbers(v)
+    if args.pulse_axis:
+        data["pulse_axis"] = _split(args.pulse_axis)
+    if args.cases or args.engines:
+        names = _split(args.engines) if args.engines else ["reference"]
+        cases = _split(args.cases) if args.cases else ["IV"]
+        data["runs"] = []
+        for engine in names:
+            if engine in engines.ENGINES and not engines.get(engine).cases():
+                data["runs"].append({"engine": engine})
+            else:
+                data["runs"] += [{"engine": engine, "case": c} for c in cases]
+    for engine in engines.ENGINES:
+        items = getattr(args, f"settings_{engine}")
+        if items:
+            pairs = options.parse_pairs(items, flag=f"--{engine}")
+            data[engine] = {k: _setting_values(engine, k, v) for k, v in pairs.items()}
+    return data
+
+
+def _format_s(s: float | None) -> str:
+    if s is None or not math.isfinite(s):
+        return "?"
+    s = int(round(s))
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else \
+        f"{s // 60}m{s % 60:02d}s" if s >= 60 else f"{s}s"
+
+
+def _stderr_progress():
+    tty = sys.stderr.isatty()
+    last = [0.0]
+
+    def show(p) -> None:
+        now = time.perf_counter()
+        final = p.done >= p.total
+        if not tty and not final and now - last[0] < 5.0 and p.eta_s is not None:
+            return  # a log file gets a line every 5 s at most
+        last[0] = now
+        pct = 100.0 * p.done / max(p.total, 1)
+        line = (f"sweep: {p.done}/{p.total} runs ({pct:.0f} %), {p.failed} failed, "
+                f"{p.workers} workers, {_format_s(p.elapsed_s)} elapsed, "
+                f"~{_format_s(p.eta_s)} left")
+        if tty:
+            print("\r" + line + "\033[K", end="\n" if final else "", file=sys.stderr,
+                  flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    return show
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from fps_mj.studies.sweep import (_JOURNAL, _RESULTS, SweepError, load_spec, run_sweep,
+                                      spec_from_dict)
+
+    overrides = _overrides_from_args(args)
+
+    def _terminate(signum, frame):  # SIGTERM (a batch system's time limit) as Ctrl-C: clean up
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        if args.spec:
+            spec = load_spec(args.spec, overrides=overrides)
+        else:
+            if "records" not in overrides:
+                raise SweepError("give a SPEC.toml, or declare the sweep with flags "
+                                 "(at least --records)")
+            spec = spec_from_dict(overrides, base_dir=Path.cwd())
+        report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                           overwrite=args.overwrite, batch=args.batch, plots=args.plots,
+                           progress=_stderr_progress())
+    except KeyboardInterrupt:
+        print(f"\nfps-mj sweep: interrupted; finished runs are kept in {args.out}/{_JOURNAL}: "
+              f"rerun the same command to resume", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(f"{report.total} runs: {report.computed} computed, {report.reused} reused, "
+          f"{report.failed} failed; {report.wall_s:.1f} s -> {Path(args.out) / _RESULTS}"
+          + (f" and {len(report.plots)} plots" if report.plots else ""))
+    if report.failed:
+        print(f"fps-mj sweep: {report.failed} of {report.total} runs failed (status and message "
+              f"in {Path(args.out) / _RESULTS}); rerun to retry them", file=sys.stderr)
+        return 1
+    return 0
+
+
+def add_sweep(sub) -> None:
+    p = sub.add_parser(
+        "sweep", help="run a parameter sweep (records x periods x cases) in parallel",
+        description="Run a sweep declared in SPEC.toml and/or with flags. Lists are "
+                    "comma-separated; numbers may be ranges start:stop:num (e.g. --T0 0.1:3:20). "
+                    "Flags replace the keys of SPEC.toml. Rerunning the same command resumes.")
+    p.add_argument("spec", nargs="?", help="sweep spec (TOML); optional if flags declare it")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local cluster (default: every core)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--batch", type=int, default=None, help="most runs in one task (default auto)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="discard the results of a different sweep found in --out")
+    p.add_argument("--plots", dest="plots", action="store_true", default=True,
+                   help="write figures into OUT/plots (default)")
+    p.add_argument("--no-plots", dest="plots", action="store_false", help="no figures")
+    g = p.add_argument_group("sweep declared with flags")
+    g.add_argument("--records", default=None,
+                   help="comma-separated built-in names, files or folders")
+    g.add_argument("--record", action="append", default=None,
+                   help="one record, e.g. X.AT2,Y.AT2,Z.AT2 (repeatable)")
+    g.add_argument("--components", default=None, help="variants, e.g. x,xy,xyz")
+    g.add_argument("--cases", default=None, help="reference cases, e.g. I,IV (default IV)")
+    g.add_argument("--engines", default=None,
+                   help=f"{','.join(engines.ENGINES)} (default reference)")
+    for name, pi in _sweep_flag_params():
+        unit = f"[{pi.unit}] " if pi.unit else ""
+        g.add_argument(pi.flag, dest=name, default=None,
+                       help=f"{unit}{pi.doc}: value(s) or start:stop:num")
+    g.add_argument("--pulse-axis", default=None, help="axis/axes of the 'pulse' record")
+    for name, eng in engines.ENGINES.items():
+        keys = ", ".join(pi.name for pi in describe(eng.settings_type()) if pi.sweep)
+        g.add_argument(f"--{name}", dest=f"settings_{name}", action="append", default=[],
+                       metavar="KEY=V1[,V2...]",
+                       help=f"{eng.name} settings to sweep (repeatable): {keys}")
+    p.set_defaults(func=_cmd_sweep)

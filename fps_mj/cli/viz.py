@@ -1,0 +1,71 @@
+"""The viewer subcommands: ``view`` and ``demo`` (rerun recordings, :mod:`viz`).
+
+Building these parsers imports neither rerun (0.3-0.5 s) nor the engines.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from . import options
+
+#: Demo names, listed here so that building the parser does not import the demos' module
+#: (a test checks them against :data:`viz.demos.DEMOS`).
+DEMO_NAMES = ("free", "stick-slip", "orbit", "uplift")
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from viz import commands
+
+    engines = commands._parse_engines(args.engines)
+    runs = [options.run_from_args(args, engine=e, strict=False) for e in engines]
+    return commands.view(args, runs)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from viz import commands
+
+    return commands.demo(args)
+
+
+def add_view(sub) -> None:
+    p = sub.add_parser(
+        "view", help="log the reference solver and MuJoCo on one scenario to rerun",
+        description="Run both engines on one scenario and log them to one rerun recording.")
+    options.add_run_arguments(p, engine=False)
+    p.add_argument("--engines", default="reference,mujoco",
+                   help="comma-separated engines to run and log (default: reference,mujoco)")
+    add_sink_arguments(p)
+    p.set_defaults(func=_cmd_view)
+
+
+def add_demo(sub) -> None:
+    d = sub.add_parser(
+        "demo", help="build a teaching recording: " + ", ".join(DEMO_NAMES),
+        description="Build a ready rerun recording of one teaching demo.")
+    d.add_argument("name", choices=DEMO_NAMES, help="which demo")
+    d.add_argument("--engines", default=None,
+                   help="comma-separated engines (default: reference, and mujoco when available)")
+    add_sink_arguments(d)
+    d.set_defaults(func=_cmd_demo)
+
+
+def add_sink_arguments(p: argparse.ArgumentParser) -> None:
+    """rerun's script flags (the same names and meanings as ``rerun.script_add_args``, which a
+    test checks), plus ``--spawn``. Written out here so that building the ``fps-mj`` parser does
+    not import rerun (0.3-0.5 s) for every command."""
+    g = p.add_argument_group("rerun sink (rerun's script flags)")
+    g.add_argument("--save", type=str, default=None, metavar="FILE.rrd",
+                   help="save the recording to this .rrd file (needs no display)")
+    g.add_argument("--spawn", action="store_true",
+                   help="spawn a rerun viewer and stream to it (the default with no sink flag)")
+    g.add_argument("--connect", action="store_true",
+                   help="connect to a running rerun viewer (see --url)")
+    g.add_argument("--url", type=str, default=None,
+                   help="with --connect: the viewer's URL (default: rerun's default)")
+    g.add_argument("--serve", action="store_true",
+                   help="host a gRPC and web server and open a web viewer connected to it")
+    g.add_argument("--stdout", action="store_true",
+                   help="write the recording to standard output, to pipe into a viewer")
+    g.add_argument("--headless", action="store_true",
+                   help="do not spawn a viewer when no other sink flag is given")

@@ -1,0 +1,167 @@
+"""One run, described once: :class:`RunSpec` (structure, motion, engine and its settings).
+
+``fps-mj simulate``, ``compare``, ``validate``, the teaching demos and every row of a sweep
+build a :class:`RunSpec`; :func:`fps_mj.engines.simulate` runs it. Its :meth:`RunSpec.key` is
+the sweep's row key. numpy only: nothing here imports an engine.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+
+from .errors import InputError
+from .params import check_number, describe, param
+from .structure import Structure
+
+_AXES = ("x", "y", "z")
+
+
+@dataclasses.dataclass(frozen=True)
+class MotionSpec:
+    """A ground motion by name and options; :meth:`load` builds the
+    :class:`fps_mj.core.ground_motion.GroundMotion`.
+
+    Parameters
+    ----------
+    record : str
+        Built-in name (``corralitos``, ``elcentro``, ``pacoima``, ``sylmar``, ``free``,
+        ``pulse``), a folder, or ``FILE[,FILE,FILE]`` giving the x, y, z components.
+    components : str
+        Ground-motion components that act, a combination of x, y and z.
+    scale : float
+        Factor on every component [-].
+    duration : float or None
+        Simulated time [s]; None: the record's length (10 s for ``free``).
+    pulse_axis : {"x", "y", "z"}
+        Axis of the ``pulse`` record.
+    pulse_amp : float
+        Amplitude of the ``pulse`` record [g].
+    pulse_period : float
+        Period of the one-cycle sine of the ``pulse`` record [s].
+    label : str or None
+        Name of the record in tables (a sweep's ``record`` column); None: ``record``.
+    """
+
+    record: str = param("corralitos", "", "built-in name (corralitos, elcentro, pacoima, "
+                        "sylmar, free, pulse), a folder, or FILE[,FILE,FILE] giving x, y, z",
+                        sweep=False)
+    components: str = param("xyz", "", "ground-motion components that act", sweep=False)
+    scale: float = param(1.0, "-", "record scale factor")
+    duration: float | None = param(None, "s", "simulated time (default: the record's)")
+    pulse_axis: str = param("x", "", "axis of the 'pulse' record", choices=_AXES)
+    pulse_amp: float = param(0.5, "g", "amplitude of the 'pulse' record")
+    pulse_period: float = param(1.0, "s", "period of the 'pulse' record")
+    label: str | None = dataclasses.field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.record, str) or not self.record.strip():
+            raise InputError(f"record must name a built-in record or file(s), got "
+                             f"{self.record!r}", argument="record", value=self.record)
+        c = self.components
+        if not isinstance(c, str) or not c or set(c) - set("xyz") or len(set(c)) != len(c):
+            raise InputError(f"components must be a non-empty combination of x, y and z, got "
+                             f"{c!r}", argument="components", value=c)
+        check_number("scale", self.scale, unit="-")
+        if self.duration is not None:
+            check_number("duration", self.duration, low=0.0, low_open=True, unit="s")
+        if self.pulse_axis not in _AXES:
+            raise InputError(f"pulse_axis must be x, y or z, got {self.pulse_axis!r}",
+                             argument="pulse_axis", value=self.pulse_axis)
+        check_number("pulse_amp", self.pulse_amp, unit="g")
+        check_number("pulse_period", self.pulse_period, low=0.0, low_open=True, unit="s")
+
+    @property
+    def name(self) -> str:
+        """The record's name in tables."""
+        return self.label if self.label is not None else self.record
+
+    def load(self, **reader_options):
+        """The :class:`~fps_mj.core.ground_motion.GroundMotion` (reader options: ``dt``,
+        ``units``, ``resample`` of :func:`~fps_mj.core.ground_motion.load_record`)."""
+        from .ground_motion import load_record
+
+        return load_record(self.record, components=self.components, scale=self.scale,
+                           duration=self.duration, pulse_axis=self.pulse_axis,
+                           pulse_amp_g=self.pulse_amp, pulse_period=self.pulse_period,
+                           **reader_options)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines one simulation.
+
+    Parameters
+    ----------
+    structure : Structure
+        The structure and its bearing(s).
+    motion : MotionSpec
+        The ground motion.
+    engine : str
+        Engine name in :data:`fps_mj.engines.ENGINES` (``reference``, ``mujoco``).
+    case : str or None
+        Model case of an engine that has them (the reference solver: ``I``-``IV``,
+        ``physical``); None: the engine's default (``IV``; MuJoCo has none).
+    settings : dataclass or None
+        The engine's numerical settings (``ReferenceSettings``, ``MujocoSettings``);
+        None: its defaults.
+    ub0 : float
+        Initial isolator displacement along x [m]; the system starts at rest.
+    output_dt : float
+        Interval of the output samples [s].
+    """
+
+    structure: Structure = dataclasses.field(default_factory=Structure)
+    motion: MotionSpec = dataclasses.field(default_factory=MotionSpec)
+    engine: str = param("reference", "", "simulation engine", sweep=False)
+    case: str | None = param(None, "", "model case of the reference solver (Table I), or "
+                             "'physical' for the gap model (default IV)", sweep=False)
+    settings: object = None
+    ub0: float = param(0.0, "m", "initial isolator displacement x")
+    output_dt: float = param(0.005, "s", "output sample interval")
+
+    def __post_init__(self) -> None:
+        check_number("ub0", self.ub0, unit="m")
+        check_number("output_dt", self.output_dt, low=0.0, low_open=True, unit="s")
+        if not isinstance(self.engine, str):
+            raise InputError(f"engine must be a name, got {self.engine!r}", argument="engine",
+                             value=self.engine)
+
+    def to_dict(self) -> dict:
+        """Flat, JSON-able description: the run's fields, the structure's and the motion's
+        (by name), and the settings that differ from the engine's defaults as
+        ``"<engine>.<name>"``."""
+        out = {"engine": self.engine, "case": self.case}
+        out.update({p.name: getattr(self.structure, p.name)
+                    for p in describe(type(self.structure))})
+        out.update({p.name: getattr(self.motion, p.name) for p in describe(MotionSpec)})
+        out["record"] = self.motion.name
+        out["ub0"] = self.ub0
+        out["output_dt"] = self.output_dt
+        if self.settings is not None:
+            default = type(self.settings)()
+            for f in dataclasses.fields(self.settings):
+                v = getattr(self.settings, f.name)
+                if v != getattr(default, f.name):
+                    out[f"{self.engine}.{f.name}"] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    def key(self) -> str:
+        """Stable hash of :meth:`to_dict` (the sweep's row key); floats by their repr."""
+        return key_of(self.to_dict())
+
+
+def key_of(description: dict) -> str:
+    """The hash :meth:`RunSpec.key` takes of a :meth:`RunSpec.to_dict` description (a sweep
+    also keys, with it, a row whose values make no valid RunSpec)."""
+    blob = json.dumps(description, sort_keys=True, separators=(",", ":"),
+                      default=_json_default)
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def _json_default(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return repr(obj)
+    raise TypeError(type(obj).__name__)

@@ -1,0 +1,315 @@
+"""The MuJoCo engine: a structure on an FPS bearing, simulated with MuJoCo's soft contact.
+
+MuJoCo has no force law specific to friction pendulum bearings. The bearing is geometry — a
+concave spherical dish and a slider — and MuJoCo's contact (elliptic friction cone, soft
+normal constraint) does the rest: sliding, sticking, normal-force variation, uplift and impact.
+
+The dish (:mod:`fps_mj.engines.mujoco.dish`, ``MujocoSettings.dish``):
+
+- ``"tangent"`` (default): the exact sphere, represented at the slider by its tangent plane at
+  the surface point nearest the slider. The plane sits on a mocap body that the stepping loop
+  moves to that point before every step (every collision); a mocap body has zero velocity,
+  so the contact's slip velocity is the slider's velocity relative to the ground, as for a
+  fixed dish. One contact, with the sphere's exact normal and the exact distance
+  ``R - |q - C0|``: no facet kinks. The loop is compiled (numba) and calls MuJoCo's
+  ``mj_step`` through its C API, so it costs about what :func:`mujoco.rollout` does.
+- ``"facets"``: one thin convex prism per triangular facet of a tessellated cap, stepped with
+  :func:`mujoco.rollout`. Each facet edge is a kink of the pivot path that kicks the stiff,
+  lightly damped contact, and a slider near an edge or vertex touches several facets whose
+  springs add: N rings (docs/fidelity.md measures it).
+- ``"hfield"``: a height field of the cap (the same two effects, on a square grid).
+
+Model (PHYSICS.md §1, the paper's Fig. 2a), z up, ground frame:
+
+- ``base`` body, mass ``m_b``: three slide joints ``base_x, base_y, base_z`` (translation only:
+  the base can lift off; it cannot rotate, as in the paper's model). Its origin is the slider's
+  pivot; the pivot moves on the sphere of radius ``R`` about ``C0 = (0, 0, R)``.
+- ``slider``: a sphere of radius ``r_s`` fixed to the base (the point-contact slider), or a
+  convex lens whose face matches the dish, on a ball joint at the pivot (the articulated slider).
+  The dish surface radius is ``R + r_s`` (``R + offset`` for the lens), so that the pivot path
+  has radius ``R`` exactly.
+- ``superstructure`` body, mass ``m_s``, child of the base: slide joints ``column_x, column_y,
+  column_z`` with stiffness ``k, k, k_z`` and damping ``c, c, c_z`` (the columns, eq. 13). The
+  z spring's reference is shifted so that ``qpos = 0`` is the gravity-loaded static position.
+  ``T0 = 0`` (rigid): no superstructure body; the base carries ``m_s + m_b``.
+- Ground motion: a uniform inertial field, every body receiving ``-m a_g(t)`` at its centre of
+  mass (``xfrc_applied`` written per step by the stepping loop, or fed to
+  :func:`mujoco.rollout.rollout`). The dish's surface does not move (the tangent plane's body
+  has zero velocity), so the slip velocity is the slider's velocity relative to the ground.
+
+Contact mapping (derived here, measured in ``tests/test_mujoco_engine.py``). For one active
+constraint row MuJoCo solves ``a1 = (1 - d) a0 + d a_ref`` with impedance ``d`` and
+``a_ref = -B v - K d r`` (r: signed distance, v: its rate). Given ``solref = (-k_s, -b_s)`` and
+a constant impedance ``solimp = (d, d, ...)``, MuJoCo uses ``K = k_s / d^2`` and ``B = b_s / d``.
+The contact force on a body of effective mass ``m`` (the inverse of the row's diagonal
+``J M^-1 J^T``) is then
+
+    f = m (a1 - a0) = -m k_s r - m b_s v - d m a0.
+
+Choosing ``k_s = (1 - d) k_v / m`` and ``b_s = (1 - d) c_v / m`` gives the exact physical gap
+element of PHYSICS.md §3 with its mass multiplied by ``1 / (1 - d)``:
+
+    (m / (1 - d)) r'' = m a0 / (1 - d) ... i.e.  m r'' = (1 - d) (m a0 - k_v r - c_v v),
+
+so the static deflection under ``W`` is exactly ``W / k_v`` and the contact frequency and damping
+ratio are those of the physical element to ``O(d)`` (``d = 0.01``: 0.5 %). A small ``d`` also
+makes simultaneous contacts (facet edges) act as independent springs, and keeps the solve well
+conditioned. The friction rows share the regularisation, scaled by ``1 / impratio``; a stuck
+slider creeps at about ``F_t / (impratio c_v)`` (measured: 1.64 um/s at 0.5 mu W with the
+default impratio 1e4, 1.5 mm/s at impratio 10). Noslip iterations do not change it with the
+elliptic cone (measured to 4 digits for 10 and 100 iterations, noslip_tolerance 0, with this
+mapping and with MuJoCo's default solref/solimp): the creep is a steady velocity at zero
+tangential acceleration, and the noslip pass, which re-solves the friction rows without
+regularisation for this step's acceleration, returns the same friction force F_t; with a
+pyramidal cone it does cut the creep (7x at impratio 10). A large impratio is what removes it.
+
+Events: stick/slip from the slip speed crossing ``stick_speed``, liftoff/impact from the loss
+and return of contact, each located by linear interpolation between the two steps that
+bracket it (``Accumulator._events``).
+
+Outputs follow :class:`fps_mj.core.results.SimulationResult`; peaks are taken at every step.
+A run with any MuJoCo warning, a NaN in the state, or a slider that leaves the dish is FAILED.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import mujoco
+
+from fps_mj.core.structure import G, Structure
+
+from . import dish as mujoco_dish
+from .settings import MujocoSettings, contact_parameters
+
+_INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
+                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
+
+
+_SOLVERS = {"Newton": mujoco.mjtSolver.mjSOL_NEWTON, "CG": mujoco.mjtSolver.mjSOL_CG,
+            "PGS": mujoco.mjtSolver.mjSOL_PGS}
+
+
+#: Contact slots reported per step by the contact sensor (more contacts fail the run): a
+#: faceted or height-field dish touches several pieces at once, a lens several vertices; a
+#: sphere on the tangent plane touches it once.
+_CONTACT_SLOTS_MANY = 24
+
+
+_CONTACT_SLOTS_ONE = 4
+
+
+def contact_slots(settings: "MujocoSettings") -> int:
+    one = settings.dish == "tangent" and settings.slider == "sphere"
+    return _CONTACT_SLOTS_ONE if one else _CONTACT_SLOTS_MANY
+
+
+def _add_joint(body, name: str, axis, *, stiffness=0.0, damping=0.0, springref=0.0):
+    j = body.add_joint()
+    j.name = name
+    j.type = mujoco.mjtJoint.mjJNT_SLIDE
+    j.axis = axis
+    j.stiffness = [stiffness, 0.0, 0.0] if hasattr(j.stiffness, "__len__") else stiffness
+    j.damping = [damping, 0.0, 0.0] if hasattr(j.damping, "__len__") else damping
+    j.springref = springref
+    return j
+
+
+def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> mujoco.MjSpec:
+    """The MJCF model of the structure on its bearing, as an editable :class:`mujoco.MjSpec`.
+
+    Names code reads: bodies ``base``, ``superstructure`` (absent when rigid), ``slider``
+    (lens only); joints ``base_x/y/z``, ``column_x/y/z``, ``slider_ball``; geom ``slider``;
+    dish geoms ``dish_*`` (class ``dish``); sensor ``slider_contact``.
+    """
+    settings = settings or MujocoSettings()
+    R = structure.R
+    rs = settings.slider_radius
+    Rd = R + rs  # dish surface radius: the pivot path has radius R (paper's R0)
+    cp = contact_parameters(structure, settings)
+
+    spec = mujoco.MjSpec()
+    spec.modelname = "fps_single_storey"
+    opt = spec.option
+    opt.timestep = settings.timestep
+    opt.gravity = [0.0, 0.0, -G]
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.integrator = _INTEGRATORS[settings.integrator]
+    opt.solver = _SOLVERS[settings.solver]
+    opt.impratio = settings.impratio
+    opt.noslip_iterations = settings.noslip_iterations
+    opt.iterations = settings.iterations
+    opt.tolerance = settings.tolerance
+    # a diverging run must show up as NaN / warnings, never be reset silently
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    # one body chain, one island: island discovery costs ~11 % of a step and changes nothing
+    # (Corralitos xyz peaks identical to all digits, measured)
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    spec.stat.extent = 2.0 * R
+    spec.stat.center = [0.0, 0.0, 0.5 * R]
+
+    # contact softness and friction live in default classes (Menagerie style)
+    classes = {}
+    for name, contype, conaffinity, rgba in (("dish", 1, 0, [0.62, 0.64, 0.68, 1.0]),
+                                             ("slider", 0, 1, [0.80, 0.45, 0.20, 1.0])):
+        cls = classes[name] = spec.add_default(name, spec.default)
+        cls.geom.condim = 3
+        cls.geom.friction = [structure.mu, 0.0, 0.0]
+        cls.geom.solref = list(cp["solref"])
+        cls.geom.solimp = list(cp["solimp"])
+        cls.geom.contype = contype
+        cls.geom.conaffinity = conaffinity
+        cls.geom.rgba = rgba
+    slider_cls = classes["slider"]
+    visual_cls = spec.add_default("visual", spec.default)
+    visual_cls.geom.contype = 0
+    visual_cls.geom.conaffinity = 0
+    visual_cls.geom.group = 1
+
+    facet = settings.facet_size_for(structure)
+    plan = settings.plan_radius_for(structure)
+    if settings.dish == "tangent":
+        mujoco_dish.add_tangent_dish(spec, radius=Rd, zc=R, plan_radius=plan,
+                                     facet_size=facet, default_class="dish")
+    elif settings.dish == "facets":
+        mujoco_dish.add_facet_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
+                                   default_class="dish")
+    else:
+        mujoco_dish.add_hfield_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
+                                    default_class="dish")
+
+    m_slider = 0.0
+    base = spec.worldbody.add_body()
+    base.name = "base"
+    for ax, name in (((1, 0, 0), "base_x"), ((0, 1, 0), "base_y"), ((0, 0, 1), "base_z")):
+        _add_joint(base, name, ax)
+    m_base = structure.m_total if structure.rigid else structure.m_b
+    if settings.slider == "sphere":
+        g = base.add_geom(default=slider_cls)
+        g.name = "slider"
+        g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        g.size = [rs, 0.0, 0.0]
+        g.mass = m_base
+    else:
+        # articulated slider: 10 % of the base mass in the lens, the rest in the base plate
+        m_slider = 0.1 * m_base
+        plate = base.add_geom(default=visual_cls)
+        plate.name = "base_plate"
+        plate.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        plate.size = [2.5 * rs, 0.2 * rs, 0.0]
+        plate.pos = [0.0, 0.0, 0.2 * rs]
+        plate.mass = m_base - m_slider
+        mesh = spec.add_mesh()
+        mesh.name = "lentil"
+        mesh.uservert = mujoco_dish.lentil_vertices(
+            face_radius=Rd, offset=rs, plan_radius=1.5 * rs).ravel().tolist()
+        sl = base.add_body()
+        sl.name = "slider"
+        j = sl.add_joint()
+        j.name = "slider_ball"
+        j.type = mujoco.mjtJoint.mjJNT_BALL
+        j.damping = [0.0, 0.0, 0.0] if hasattr(j.damping, "__len__") else 0.0
+        g = sl.add_geom(default=slider_cls)
+        g.name = "slider"
+        g.type = mujoco.mjtGeom.mjGEOM_MESH
+        g.meshname = "lentil"
+        g.mass = m_slider
+
+    if not structure.rigid:
+        sup = base.add_body()
+        sup.name = "superstructure"
+        sup.pos = [0.0, 0.0, 0.6 * R]
+        # z spring reference: qpos = 0 is the static position, the spring carrying m_s g
+        for ax, name, k, c, ref in (
+            ((1, 0, 0), "column_x", structure.k, structure.c, 0.0),
+            ((0, 1, 0), "column_y", structure.k, structure.c, 0.0),
+            ((0, 0, 1), "column_z", structure.kz, structure.cz,
+             structure.m_s * G / structure.kz),
+        ):
+            _add_joint(sup, name, ax, stiffness=k, damping=c, springref=ref)
+        box = sup.add_geom(default=visual_cls)
+        box.name = "superstructure"
+        box.type = mujoco.mjtGeom.mjGEOM_BOX
+        box.size = [0.3 * R, 0.3 * R, 0.05 * R]
+        box.mass = structure.m_s
+        box.rgba = [0.3, 0.5, 0.8, 1.0]
+        col = base.add_geom(default=visual_cls)
+        col.name = "column"
+        col.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+        col.fromto = [0.0, 0.0, rs, 0.0, 0.0, 0.6 * R]
+        col.size = [0.02 * R, 0.0, 0.0]
+        col.mass = 0.0
+        col.rgba = [0.5, 0.5, 0.5, 0.5]
+
+    if settings.dish == "tangent" and settings.friction_relaxation_steps is not None:
+        # one explicit slider-dish pair (the automatic one excluded) so that the friction rows
+        # get their own reference: B_f = b_f / d with B_f * timestep = 1 / steps. MuJoCo
+        # otherwise gives them the normal's B = b_s / d, whose B * timestep is 6.2 for the
+        # paper's structure (m = m_b; 1.04 when rigid, m = m_s + m_b; read from efc_KBIP): an
+        # explicit velocity update (1 - B dt) v that overshoots and alternates while stuck,
+        # the 1.56 % NRMSE of ub at 0.5 ms in docs/fidelity.md (0.11 % with B_f dt = 1)
+        excl = spec.add_exclude()
+        excl.bodyname1 = "dish"
+        excl.bodyname2 = "base" if settings.slider == "sphere" else "slider"
+        pair = spec.add_pair()
+        pair.name = "slider_dish"
+        pair.geomname1 = "dish"
+        pair.geomname2 = "slider"
+        pair.condim = 3
+        pair.friction = [structure.mu, structure.mu, 0.0, 0.0, 0.0]
+        pair.solref = list(cp["solref"])
+        pair.solimp = list(cp["solimp"])
+        pair.solreffriction = [0.0, -cp["b_f"]]
+
+    s = spec.add_sensor()
+    s.name = "slider_contact"
+    s.type = mujoco.mjtSensor.mjSENS_CONTACT
+    s.objtype = mujoco.mjtObj.mjOBJ_GEOM
+    s.objname = "slider"
+    # intprm = (data fields, reduction, slots): fields found(1) force(2) dist(8) normal(32)
+    # tangent(64); reduction 1 = the slots hold the contacts of smallest distance
+    s.intprm = [1 | 2 | 8 | 32 | 64, 1, contact_slots(settings)]
+    return spec
+
+
+@functools.lru_cache(maxsize=8)
+def compile_model(structure: Structure, settings: MujocoSettings) -> mujoco.MjModel:
+    """Compiled model for ``structure`` and ``settings`` (cached; treat as read-only)."""
+    return build_spec(structure, settings).compile()
+
+
+def write_mjcf(folder, structure: Structure | None = None,
+               settings: MujocoSettings | None = None) -> None:
+    """Write the model (``fps_single_storey.xml``) and a ``scene.xml`` into ``folder``.
+
+    The model is ``build_spec(structure, settings).to_xml()``; the scene includes it and adds a
+    floor, lights and a camera, Menagerie style. Defaults: the paper's structure, the default
+    settings.
+    """
+    from pathlib import Path
+
+    from fps_mj.core.results import atomic_write_text
+
+    structure = structure or Structure()
+    spec = build_spec(structure, settings or MujocoSettings())
+    folder = Path(folder)
+    atomic_write_text(folder / "fps_single_storey.xml", spec.to_xml())
+    scene = mujoco.MjSpec()
+    scene.modelname = "fps_single_storey scene"
+    scene.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    scene.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    tex = scene.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
+                            rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3])
+    mat = scene.add_material(name="grid", texrepeat=[5, 5], reflectance=0.2)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    scene.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
+    scene.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                             pos=[0, 0, -0.25], material="grid", contype=0, conaffinity=0)
+    xml = scene.to_xml()
+    # the scene includes the model file (an <include> is not an MjSpec element)
+    xml = xml.replace("<worldbody>", '<include file="fps_single_storey.xml"/>\n\n  <worldbody>', 1)
+    atomic_write_text(folder / "scene.xml", xml)
+

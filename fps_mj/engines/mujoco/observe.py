@@ -1,0 +1,314 @@
+"""Observation of the MuJoCo model: addresses by name, the contact sensor, and the
+accumulation of outputs, peaks, events and energy over the steps."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from fps_mj.core.results import Phase, SimulationResult, Status, compute_peaks
+from fps_mj.core.structure import G, Structure
+
+from .settings import MujocoSettings
+
+
+
+class ModelIndex:
+    """Addresses in qpos/qvel/sensordata, looked up by name."""
+
+    def __init__(self, m: mujoco.MjModel, rigid: bool):
+        self.base_q = np.array([m.joint(f"base_{a}").qposadr[0] for a in "xyz"])
+        self.base_v = np.array([m.joint(f"base_{a}").dofadr[0] for a in "xyz"])
+        if rigid:
+            self.col_q = self.col_v = None
+        else:
+            self.col_q = np.array([m.joint(f"column_{a}").qposadr[0] for a in "xyz"])
+            self.col_v = np.array([m.joint(f"column_{a}").dofadr[0] for a in "xyz"])
+        self.sens, self.sens_slot, self.sens_fields = contact_sensor_layout(m, "slider_contact")
+        self.slider_geom = m.geom("slider").id
+        self.dish_geoms = np.array([i for i in range(m.ngeom)
+                                    if m.geom(i).name.startswith("dish")
+                                    and m.geom_contype[i] + m.geom_conaffinity[i] > 0])
+        plane = m.geom(int(self.dish_geoms[0])).type == mujoco.mjtGeom.mjGEOM_PLANE
+        dish = m.body("dish").id if plane else -1
+        #: mocap index of the tangent-plane dish (-1: a fixed dish)
+        self.dish_mocap = int(m.body_mocapid[dish]) if plane else -1
+        #: C0 height and surface radius of the tangent-plane dish [m] (numeric "dish_sphere")
+        self.dish_zc, self.dish_radius = (
+            (float(m.numeric("dish_sphere").data[0]), float(m.numeric("dish_sphere").data[1]))
+            if plane else (0.0, 0.0))
+
+
+#: Sizes of the contact sensor's data fields, in MuJoCo's order (mjtConDataField).
+_CONDATA_SIZE = {"found": 1, "force": 3, "torque": 3, "dist": 1, "pos": 3, "normal": 3,
+                 "tangent": 3, "linvel": 3, "angvel": 3}
+
+
+def contact_sensor_layout(m: mujoco.MjModel, name: str) -> tuple[slice, int, dict[str, slice]]:
+    """Where the named contact sensor keeps its data.
+
+    Returns
+    -------
+    rows : slice
+        Its entries in ``sensordata``.
+    slot : int
+        Values per contact slot.
+    fields : dict
+        Field name (``found``, ``force``, ``dist``, ``normal``, ``tangent``, ...) -> its slice
+        within a slot, read from the sensor's own data specification (``intprm[0]``).
+    """
+    sens = m.sensor(name)
+    spec = int(m.sensor_intprm[sens.id, 0])
+    fields, k = {}, 0
+    for i, (field, size) in enumerate(_CONDATA_SIZE.items()):
+        if spec & (1 << i):
+            fields[field] = slice(k, k + size)
+            k += size
+    rows = slice(int(sens.adr[0]), int(sens.adr[0] + sens.dim[0]))
+    if k == 0 or (rows.stop - rows.start) % k:
+        raise RuntimeError(f"contact sensor {name!r}: {rows.stop - rows.start} values do not "
+                           f"split into slots of {k}")
+    return rows, k, fields
+
+
+def contact_arrays(sd: np.ndarray, slot: int, fields: dict[str, slice]):
+    """Split (n x slots*slot) contact-sensor rows into per-slot force (contact frame: normal,
+    t1, t2; geom1 on geom2), dist, normal and first tangent, by field name."""
+    n = sd.shape[0]
+    s = sd.reshape(n, -1, slot)
+    return (s[:, :, fields["force"]], s[:, :, fields["dist"]][:, :, 0],
+            s[:, :, fields["normal"]], s[:, :, fields["tangent"]])
+
+
+class Accumulator:
+    """Output samples, per-step peaks and energy terms."""
+
+    def __init__(self, structure: Structure, settings: MujocoSettings, idx: ModelIndex,
+                 m: mujoco.MjModel):
+        self.s = structure
+        self.settings = settings
+        self.idx = idx
+        self.dt = settings.timestep
+        self.nq = m.nq
+        self.c0 = np.array([0.0, 0.0, structure.R])
+        self.samples: list[dict] = []
+        self.p = dict(ub=0.0, ubx=0.0, V=0.0, f=0.0, Nmax=-math.inf, Nmin=math.inf,
+                      uplift=0.0)
+        self.work = dict(input=0.0, friction=0.0, viscous=0.0, normal=0.0)
+        self.nsteps = 0
+        self.contacts_sum = 0
+        self.max_found = 0
+        self.ub_h_max = 0.0
+        self.e0 = None
+        self.e_end = None
+        self.events: list[dict] = []
+        self._prev = None  # the last step of the previous chunk, for events across chunks
+
+    # -- per-step quantities (vectorised over rows of states) ------------------------------
+    def quantities(self, st: np.ndarray, sd: np.ndarray) -> dict:
+        idx, s = self.idx, self.s
+        qpos = st[:, 1:1 + self.nq]
+        qvel = st[:, 1 + self.nq:]
+        ub = qpos[:, idx.base_q]
+        vb = qvel[:, idx.base_v]
+        if idx.col_q is None:
+            u = np.zeros_like(ub)
+            ud = np.zeros_like(ub)
+        else:
+            u = qpos[:, idx.col_q]
+            ud = qvel[:, idx.col_v]
+        fc, dist, nrm, t1 = contact_arrays(sd[:, idx.sens], idx.sens_slot,
+                                            idx.sens_fields)
+        t2 = np.cross(nrm, t1)
+        # the sensor's contact-frame force is that of the slider (its geom1) on the dish, the
+        # normal pointing from the slider into the dish: the force on the slider is minus it
+        N_i = fc[:, :, 0]
+        active = N_i != 0
+        F_n = -(N_i[..., None] * nrm).sum(axis=1)
+        F_t = -(fc[:, :, 1:2] * t1 + fc[:, :, 2:3] * t2).sum(axis=1)
+        N = N_i.sum(axis=1)
+        F = F_n + F_t
+        f = -F[:, :2]  # eq. 3: the force the bearing resists with (on the base: -f)
+        if idx.col_q is None:
+            # rigid: the superstructure rides on the base; the force it needs is m_s/m of
+            # the bearing's net horizontal force (the T0 -> 0 limit of K u + C u_dot)
+            V = (s.m_s / s.m_total) * f
+        else:
+            V = s.k * u[:, :2] + s.c * ud[:, :2]
+        # slip speed: the slider's velocity in the tangent plane of the pivot sphere
+        n_hat = self.c0 - ub
+        n_hat /= np.linalg.norm(n_hat, axis=1, keepdims=True)
+        v_t = vb - (vb * n_hat).sum(axis=1, keepdims=True) * n_hat
+        speed = np.linalg.norm(v_t, axis=1)
+        phase = np.where(N <= 0, int(Phase.FLIGHT),
+                         np.where(speed < self.settings.stick_speed, int(Phase.STICK),
+                                  int(Phase.SLIP)))
+        return dict(t=st[:, 0], ub=ub, vb=vb, u=u, N=N, f=f, F_t=F_t, F_n=F_n, V=V,
+                    phase=phase, nfound=active.sum(axis=1), dist=dist, active=active,
+                    qvel=qvel, qpos=qpos, speed=speed)
+
+    def mechanical_energy(self, st: np.ndarray, sd: np.ndarray) -> tuple[float, float, float]:
+        """Kinetic and potential energy of one state (relative motion) [J].
+
+        Potential: gravity, column strain about the unstretched springs, and the contact
+        springs ``k_v delta^2 / 2`` of the active contacts.
+        """
+        s, idx = self.s, self.idx
+        q = self.quantities(st[None, :], sd[None, :])
+        qpos, qvel = q["qpos"][0], q["qvel"][0]
+        vb = qvel[idx.base_v]
+        zb = qpos[idx.base_q[2]]
+        if idx.col_q is None:
+            ke = 0.5 * s.m_total * vb @ vb
+            pe = s.m_total * G * zb
+        else:
+            u = qpos[idx.col_q]
+            vs = vb + qvel[idx.col_v]
+            ke = 0.5 * s.m_b * vb @ vb + 0.5 * s.m_s * vs @ vs
+            uz0 = s.m_s * G / s.kz  # static compression
+            pe = (s.m_b * G * zb + s.m_s * G * (zb + u[2])
+                  + 0.5 * s.k * (u[0] ** 2 + u[1] ** 2) + 0.5 * s.kz * (u[2] - uz0) ** 2)
+        pen = np.where(q["active"][0], np.maximum(-q["dist"][0], 0.0), 0.0)
+        pe_contact = 0.5 * s.kv_eff * float((pen ** 2).sum())
+        return float(ke), float(pe), pe_contact
+
+    def set_initial(self, state: np.ndarray, sensordata: np.ndarray) -> None:
+        self.e0 = self.mechanical_energy(state, sensordata)
+
+    def add_chunk(self, pre, sd, ag, post, *, first_index: int, every: int) -> None:
+        """Steps ``first_index ..``: states before each step, their sensors, the states after."""
+        if pre.shape[0] == 0:
+            return
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging run's last steps
+            self._add_chunk(pre, sd, ag, post, first_index=first_index, every=every)
+
+    def _add_chunk(self, pre, sd, ag, post, *, first_index: int, every: int) -> None:
+        q = self.quantities(pre, sd)
+        k = np.arange(pre.shape[0]) + first_index
+        self._append(q, np.nonzero(k % every == 0)[0])
+        self._events(q)
+        self._peaks(q)
+        self._work(q, ag, post)
+        self.nsteps += pre.shape[0]
+        self.contacts_sum += int(q["nfound"].sum())
+        self.max_found = max(self.max_found, int(q["nfound"].max()))
+        self.ub_h_max = self.p["ub"]
+
+    def add_final(self, state, sensordata, nstep: int, every: int) -> None:
+        q = self.quantities(state[None, :], sensordata[None, :])
+        if nstep % every == 0:
+            self._append(q, np.array([0]))
+        self._peaks(q)
+        self.e_end = self.mechanical_energy(state, sensordata)
+
+    def _append(self, q, sel):
+        if sel.size:
+            self.samples.append({k: q[k][sel] for k in
+                                 ("t", "ub", "vb", "u", "N", "f", "F_t", "F_n", "V", "phase")})
+
+    def _peaks(self, q):
+        p = self.p
+        p["ub"] = max(p["ub"], float(np.linalg.norm(q["ub"][:, :2], axis=1).max()))
+        p["ubx"] = max(p["ubx"], float(np.abs(q["ub"][:, 0]).max()))
+        p["V"] = max(p["V"], float(np.linalg.norm(q["V"], axis=1).max()))
+        p["f"] = max(p["f"], float(np.linalg.norm(q["f"], axis=1).max()))
+        p["Nmax"] = max(p["Nmax"], float(q["N"].max()))
+        p["Nmin"] = min(p["Nmin"], float(q["N"].min()))
+        p["uplift"] += float((q["N"] <= 0).sum()) * self.dt
+
+    def _work(self, q, ag, post):
+        """Work of the inertial field, friction, dashpots and normal forces over the steps [J].
+
+        Forces act over each step; the displacement of a step is ``dt`` times the velocity
+        after it (semi-implicit Euler, MuJoCo's ``Euler`` integrator).
+        """
+        dt, idx, s = self.dt, self.idx, self.s
+        v = post[:, 1 + self.nq:]
+        vb = v[:, idx.base_v]
+        if idx.col_q is None:
+            self.work["input"] += float(-(s.m_total * (ag * vb).sum(axis=1)).sum() * dt)
+        else:
+            ud = v[:, idx.col_v]
+            vs = vb + ud
+            self.work["input"] += float(-(s.m_b * (ag * vb).sum(axis=1)
+                                          + s.m_s * (ag * vs).sum(axis=1)).sum() * dt)
+            self.work["viscous"] += float((s.c * (ud[:, :2] ** 2).sum(axis=1)
+                                           + s.cz * ud[:, 2] ** 2).sum() * dt)
+        self.work["friction"] += float(-(q["F_t"] * vb).sum() * dt)
+        self.work["normal"] += float((q["F_n"] * vb).sum() * dt)
+
+    def _events(self, q) -> None:
+        """Stick/slip/liftoff/impact events from the phase changes between consecutive steps.
+
+        Each is located by linear interpolation between the two steps that bracket it: stick
+        and slip where the slip speed crosses ``stick_speed``; liftoff and impact where the
+        pivot's penetration of the pivot sphere, ``|q - C0| - R`` (the contact's signed
+        distance on the tangent-plane dish), crosses zero, or, where it does not change sign
+        between the two steps (facet sag, or a contact whose force reached zero while still
+        touching), where the contact force does. ``ub_x``, ``ub_y`` are interpolated alike.
+        """
+        pen = np.linalg.norm(q["ub"] - self.c0, axis=1) - self.s.R
+        cur = dict(t=q["t"], phase=q["phase"], speed=q["speed"], N=q["N"], pen=pen,
+                   ub=q["ub"][:, :2])
+        if self._prev is not None:
+            cur = {k: np.concatenate([self._prev[k], v]) for k, v in cur.items()}
+        self._prev = {k: v[-1:] for k, v in cur.items()}
+        ph = cur["phase"]
+        for i in np.flatnonzero(ph[1:] != ph[:-1]):
+            a, b = int(ph[i]), int(ph[i + 1])
+            if b == Phase.FLIGHT:
+                kind = "liftoff"
+            elif a == Phase.FLIGHT:
+                kind = "impact"
+            else:
+                kind = "slip" if b == Phase.SLIP else "stick"
+            if kind in ("slip", "stick"):
+                y0, y1 = cur["speed"][i] - self.settings.stick_speed, \
+                    cur["speed"][i + 1] - self.settings.stick_speed
+            elif cur["pen"][i] * cur["pen"][i + 1] < 0:
+                y0, y1 = cur["pen"][i], cur["pen"][i + 1]
+            else:
+                y0, y1 = cur["N"][i], cur["N"][i + 1]
+            w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+            ub = (1 - w) * cur["ub"][i] + w * cur["ub"][i + 1]
+            self.events.append({"t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]),
+                                "kind": kind, "ub_x": float(ub[0]), "ub_y": float(ub[1])})
+
+    def result(self, *, status, message, params, wall_s) -> SimulationResult:
+        cat = {k: np.concatenate([smp[k] for smp in self.samples]) for k in self.samples[0]}
+        p = self.p
+        peaks = compute_peaks(ub_h_norm_max=p["ub"], ubx_max=p["ubx"], V_max=p["V"],
+                              f_max=p["f"], N_max=p["Nmax"], N_min=p["Nmin"],
+                              uplift_s=p["uplift"], structure=self.s)
+        return SimulationResult(
+            t=cat["t"], ub=cat["ub"], vb=cat["vb"], u=cat["u"], N=cat["N"], f=cat["f"],
+            f_mu=cat["F_t"], f_pend=-cat["F_n"][:, :2], V=cat["V"], phase=cat["phase"],
+            peaks=peaks, energy=self._energy(), status=status, message=message,
+            engine="mujoco", case="mujoco", params=params,
+            warnings=[] if status is Status.SUCCESS else [message], wall_s=wall_s, events=self.events)
+
+    def _energy(self) -> dict:
+        """Energy balance [J] (PHYSICS.md §7): input = kinetic + potential + friction + viscous
+        + impact + residual. ``impact`` is the energy the contact's normal damping took: the
+        work of the normal forces not stored in the contact spring. The potential is taken
+        relative to the initial state."""
+        keys = ("input", "kinetic", "potential", "friction", "viscous", "impact", "residual",
+                "relative_residual")
+        if self.e0 is None or self.e_end is None:
+            return {k: float("nan") for k in keys}
+        ke, pe, pc = self.e_end
+        ke0, pe0, pc0 = self.e0
+        w = self.work
+        out = {"input": w["input"], "kinetic": ke - ke0, "potential": pe - pe0 + pc - pc0,
+               "friction": w["friction"], "viscous": w["viscous"],
+               # normal-force work not stored in the contact springs: the contact damping
+               "impact": -w["normal"] - (pc - pc0)}
+        rest = sum(out[k] for k in ("kinetic", "potential", "friction", "viscous", "impact"))
+        out["residual"] = out["input"] - rest
+        scale = max(abs(out["input"]), abs(out["friction"]) + abs(out["kinetic"])
+                    + abs(out["potential"]), 1e-30)
+        out["relative_residual"] = out["residual"] / scale
+        return out
+

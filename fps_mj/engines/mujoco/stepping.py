@@ -1,0 +1,155 @@
+"""Stepping loops of the MuJoCo engine: the tangent-plane dish moved before every step by a
+compiled loop calling ``mj_step``, and :func:`mujoco.rollout` for fixed dishes.
+
+Both take the inertial forces ``-m a_g`` of every step and return the states after each step
+and the sensors computed at the state before it. :func:`warning_message` reads MuJoCo's
+warning counters (any warning fails a run).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import TYPE_CHECKING
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from . import dish as mujoco_dish
+
+if TYPE_CHECKING:
+    from .observe import ModelIndex
+
+def warning_message(d: mujoco.MjData) -> str | None:
+    bad = [(mujoco.mjtWarning(i).name, int(d.warning[i].number), int(d.warning[i].lastinfo))
+           for i in range(int(mujoco.mjtWarning.mjNWARNING)) if d.warning[i].number > 0]
+    if not bad:
+        return None
+    return "; ".join(f"MuJoCo warning {n} x{c} (info {info})" for n, c, info in bad)
+
+
+def place_dish(m: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex) -> None:
+    """Move the tangent-plane dish (if any) to the slider's nearest surface point."""
+    if idx.dish_mocap < 0:
+        return
+    pos, quat = mujoco_dish.tangent_pose(d.qpos[idx.base_q], radius=idx.dish_radius,
+                                         zc=idx.dish_zc)
+    d.mocap_pos[idx.dish_mocap] = pos
+    d.mocap_quat[idx.dish_mocap] = quat
+
+
+class RolloutStepper:
+    """Steps a fixed-geometry model with :func:`mujoco.rollout` (native loop)."""
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData):
+        self.m, self.d = m, d
+        self.ro = mujoco.rollout.Rollout(nthread=0)
+        self.warmstart = d.qacc_warmstart.copy()
+
+    def __enter__(self):
+        self.ro.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.ro.__exit__(*exc)
+
+    def steps(self, state0: np.ndarray, xfrc: np.ndarray):
+        """Steps from ``state0`` under ``xfrc`` (n x nbody x 3) [N]: post-step states and the
+        sensor rows of each step (computed at the state before it)."""
+        m, n = self.m, xfrc.shape[0]
+        ctrl = np.zeros((n, m.nbody, 6))
+        ctrl[:, :, :3] = xfrc
+        st, sd = self.ro.rollout(m, self.d, state0, ctrl.reshape(1, n, -1),
+                                 control_spec=int(mujoco.mjtState.mjSTATE_XFRC_APPLIED),
+                                 initial_warmstart=self.warmstart[None, :])
+        self.warmstart = self.d.qacc_warmstart.copy()
+        return st[0], sd[0]
+
+
+@functools.lru_cache(maxsize=1)
+def tangent_kernel():
+    """The compiled stepping loop of the tangent-plane dish (numba, calling ``mj_step``).
+
+    Before every step it moves the dish's plane to the tangent point of the pivot (the same
+    arithmetic as :func:`fps_mj.engines.mujoco.dish.tangent_pose`) and writes the step's inertial
+    forces, then calls MuJoCo's own ``mj_step`` through its C API (the library the bindings
+    loaded), and records the state and sensors. Per step this costs about what the rollout
+    loop does, instead of the ~8 us of a Python-level loop.
+    """
+    import ctypes
+    import glob
+    import os
+
+    import numba
+
+    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
+                                             "libmujoco*.so*")))[0]
+    step = ctypes.CDLL(lib_path).mj_step
+    step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    step.restype = None
+
+    @numba.njit(nogil=True, cache=True)
+    def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
+            bq, im, zc, radius, out_q, out_v, out_sd):
+        n = xfrc.shape[0]
+        for k in range(n):
+            wx, wy, wz = qpos[bq[0]], qpos[bq[1]], qpos[bq[2]] - zc
+            r = np.sqrt(wx * wx + wy * wy + wz * wz)
+            ux, uy, uz = wx / r, wy / r, wz / r
+            mocap_pos[im, 0] = radius * ux
+            mocap_pos[im, 1] = radius * uy
+            mocap_pos[im, 2] = zc + radius * uz
+            qw, qx, qy = 1.0 - uz, uy, -ux
+            s = np.sqrt(qw * qw + qx * qx + qy * qy)
+            mocap_quat[im, 0] = qw / s
+            mocap_quat[im, 1] = qx / s
+            mocap_quat[im, 2] = qy / s
+            mocap_quat[im, 3] = 0.0
+            for b in range(xfrc.shape[1]):
+                for j in range(3):
+                    xfrc_applied[b, j] = xfrc[k, b, j]
+            step(mptr, dptr)
+            out_q[k, :] = qpos
+            out_v[k, :] = qvel
+            out_sd[k, :] = sensordata
+            if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+                return k + 1
+        return n
+
+    return functools.partial(run, step)
+
+
+class TangentStepper:
+    """Steps the tangent-plane model in ``d`` itself, moving the plane before every step."""
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex):
+        if m.nu or m.na or mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS) != (
+                1 + m.nq + m.nv):
+            raise RuntimeError("the tangent-plane stepper expects a model without actuators")
+        self.m, self.d, self.idx = m, d, idx
+        self.run = tangent_kernel()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def steps(self, state0: np.ndarray, xfrc: np.ndarray):
+        """As :meth:`RolloutStepper.steps`; ``state0`` must be ``d``'s current state."""
+        m, d, idx = self.m, self.d, self.idx
+        n = xfrc.shape[0]
+        out_q = np.full((n, m.nq), np.nan)
+        out_v = np.full((n, m.nv), np.nan)
+        out_sd = np.full((n, m.nsensordata), np.nan)
+        t0 = d.time
+        done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
+                        d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc),
+                        idx.base_q.astype(np.int64), idx.dish_mocap, idx.dish_zc,
+                        idx.dish_radius, out_q, out_v, out_sd)
+        t = t0 + m.opt.timestep * np.arange(1, n + 1)
+        st = np.column_stack([t, out_q, out_v])
+        if done < n:
+            st[done:] = np.nan
+        return st, out_sd
+

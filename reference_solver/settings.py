@@ -1,0 +1,60 @@
+"""Numerical settings and model cases of the reference solver (no numba, cheap to import)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from fps_mj.core.params import param
+from fps_mj.core.structure import ParameterError
+
+#: Model cases of the paper's Table I, and its physical gap model (uplift and impact).
+CASES = ("I", "II", "III", "IV", "physical")
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceSettings:
+    """Numerical settings of the reference solver.
+
+    Parameters
+    ----------
+    rtol : float
+        Relative tolerance of the Dormand-Prince error control [-]. The default 1e-8 is
+        converged: tightening it 10x changes the peaks by far less than 0.1 %
+        (tests/test_reference_consistency.py).
+    h_max : float
+        Largest step [s]. Steps never cross a record sample either.
+    max_steps : int
+        Step budget; exceeding it fails the run.
+    slip_direction_speed : float
+        Slip speed [m/s] below which the 2-D slip direction is taken on its slow manifold
+        (the direction of the tangential drive), where its relaxation is too stiff to follow
+        explicitly (see :func:`reference_solver.equations.slip_direction`).
+    max_events : int
+        Event budget (stick-slip changes, liftoffs, impacts); exceeding it fails the run.
+    """
+
+    rtol: float = param(1e-8, "-", "relative tolerance of the Dormand-Prince error control")
+    h_max: float = param(0.01, "s", "largest step")
+    slip_direction_speed: float = param(
+        1e-6, "m/s", "slip speed below which the 2-D slip direction is taken on its slow "
+        "manifold")
+    max_steps: int = param(5_000_000, "-", "step budget")
+    max_events: int = param(200_000, "-", "event budget")
+
+    def __post_init__(self) -> None:
+        if not (0 < self.rtol < 1e-2):
+            raise ParameterError(f"rtol must be in (0, 1e-2), got {self.rtol!r}",
+                                 argument="rtol", value=self.rtol)
+        if not self.h_max > 0:
+            raise ParameterError(f"h_max must be > 0 [s], got {self.h_max!r}",
+                                 argument="h_max", value=self.h_max)
+        for name in ("max_steps", "max_events"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ParameterError(f"{name} must be an int >= 1, got {v!r}", argument=name,
+                                     value=v)
+        if not self.slip_direction_speed > 0:
+            raise ParameterError(f"slip_direction_speed must be > 0 [m/s], got "
+                                 f"{self.slip_direction_speed!r}",
+                                 argument="slip_direction_speed",
+                                 value=self.slip_direction_speed)
