@@ -43,6 +43,14 @@ import math
 import numpy as np
 from numba import njit
 
+#: Options of every compiled kernel of the reference solver (here and in the integrator).
+#: ``error_model="numpy"``: a float division by zero gives inf or NaN, as in numpy, instead of
+#: raising ``ZeroDivisionError`` out of the compiled loop (numba's default, "python"). A state
+#: the equations cannot evaluate (such as a trial stage off the dish, where S = 0) then shows
+#: up as a non-finite stage, which the integrator rejects and, failing that, reports as a failed
+#: run. IEEE division itself is unchanged, so results that never divide by zero are identical.
+JIT_OPTIONS = {"cache": True, "error_model": "numpy"}
+
 # --- model cases and phases ----------------------------------------------------------------
 CASE_I, CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL = 0, 1, 2, 3, 4
 CASE_CODES = {"I": CASE_I, "II": CASE_II, "III": CASE_III, "IV": CASE_IV,
@@ -66,7 +74,7 @@ NP = 16
 ND = 26
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def ground_accel(t, ag, dt):
     """Ground acceleration [m/s^2] at time t: linear interpolation of the samples ``ag``
     ((n x 3), sample interval ``dt`` [s]); zero outside the record."""
@@ -86,7 +94,7 @@ def ground_accel(t, ag, dt):
     return out
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def _solve3(A, b):
     """Solve the 3 x 3 system A x = b by Cramer's rule (A well conditioned here)."""
     det = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
@@ -104,7 +112,7 @@ def _solve3(A, b):
     return x
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def slip_direction(y, drive_x, drive_y, s_slave):
     """Unit plan direction (ex, ey) of the slip velocity, and whether it is slaved.
 
@@ -126,7 +134,7 @@ def slip_direction(y, drive_x, drive_y, s_slave):
     return ex, ey, False
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def base_velocity_plan(y, phase):
     """Plan velocity of the base's generalised coordinates (vx, vy) [m/s]."""
     if phase == SLIP:
@@ -137,7 +145,7 @@ def base_velocity_plan(y, phase):
     return 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def sphere_geometry(x, yy, R):
     """Point on the dish above plan position (x, y): returns z, S = sqrt(R^2 - x^2 - y^2),
     and the inward unit normal n = (C0 - q)/R = (-x, -y, S)/R."""
@@ -148,7 +156,7 @@ def sphere_geometry(x, yy, R):
     return R - S, S, -x / R, -yy / R, S / R
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     """Right-hand side ``dy = f(t, y)`` in the given phase, and diagnostics ``d`` (``D_*``).
 
@@ -442,7 +450,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     d[D_EPOT] = epot
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def normal_force_eq16(t, y, phase, par, ag, dt_rec):
     """N from eq. 16, an independent check of the constrained solve (case IV only)::
 

@@ -16,7 +16,11 @@ The loop is compiled with numba. It
   stick -> slip when the holding force leaves the cone; contact -> flight when the gap force
   falls to zero; flight -> contact (impact) when the penetration becomes positive;
 - takes peaks at every accepted step and at every event, and samples the output on a fixed grid
-  by Hermite interpolation.
+  by Hermite interpolation;
+- never raises on a motion it cannot follow: the kernels use numpy's error model
+  (:data:`reference_solver.equations.JIT_OPTIONS`), a step whose state or forces are not finite
+  is retried with a smaller one, and when that fails too the loop returns a status code
+  (:data:`STATUS_MESSAGES`), which :func:`reference_solver.simulate` reports as a failed run.
 """
 
 from __future__ import annotations
@@ -28,8 +32,8 @@ from numba import njit
 
 from .equations import (
     CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL, D_DRIVEX, D_DRIVEY, D_SLAVED, D_EV_A, D_EV_B,
-    D_FX, D_FY, D_N, D_QX, D_QY, D_VX, D_VY, FLIGHT, ND, NY, P_CASE, P_KV, P_R, SLIP, STICK,
-    Y_DL, Y_DLD, Y_EGAP, Y_V1, Y_V2, evaluate,
+    D_FX, D_FY, D_N, D_QX, D_QY, D_VX, D_VY, FLIGHT, JIT_OPTIONS, ND, NY, P_CASE, P_KV, P_R, SLIP,
+    STICK, Y_DL, Y_DLD, Y_EGAP, Y_V1, Y_V2, evaluate,
 )
 
 # Event kinds recorded in the event log.
@@ -69,7 +73,7 @@ _B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
 _E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def _dp_step(t, y, f0, h, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy):
     """One Dormand-Prince step; fills ynew, the error estimate err and K[6] = f(t+h, ynew)."""
     n = y.shape[0]
@@ -93,7 +97,15 @@ def _dp_step(t, y, f0, h, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy):
         err[i] = h * e
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
+def _all_finite(v):
+    for i in range(v.shape[0]):
+        if not math.isfinite(v[i]):
+            return False
+    return True
+
+
+@njit(**JIT_OPTIONS)
 def _hermite(t0, y0, f0, t1, y1, f1, t, out):
     h = t1 - t0
     th = (t - t0) / h
@@ -105,7 +117,7 @@ def _hermite(t0, y0, f0, t1, y1, f1, t, out):
         out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def _event_values(phase, case, d, ga):
     """Event functions of this phase, signed so that each fires when it becomes > 0."""
     # ga[0]: primary event (stop / breakaway / impact); ga[1]: liftoff (physical model)
@@ -119,7 +131,7 @@ def _event_values(phase, case, d, ga):
         ga[1] = -1.0
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def _slip_direction(dx, dyv):
     """Direction phi [rad] of a slip that starts from rest: that of the tangential resultant
     (dx, dyv) that the friction cone can no longer hold (PHYSICS.md §1, eq. 11).
@@ -132,7 +144,7 @@ def _slip_direction(dx, dyv):
     return math.atan2(dyv, dx)
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def _update_peaks(pk, d, phase):
     ub = math.sqrt(d[D_QX] ** 2 + d[D_QY] ** 2)
     pk[PK_UB] = max(pk[PK_UB], ub)
@@ -144,7 +156,7 @@ def _update_peaks(pk, d, phase):
     pk[PK_NMIN] = min(pk[PK_NMIN], N)
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def _contact_phase(t, y, par, ag, dt_rec, dy, d):
     """Phase of a base at rest tangentially (s = 0): stick if the cone holds it, else slip."""
     y[Y_V1] = 0.0
@@ -158,7 +170,7 @@ def _contact_phase(t, y, par, ag, dt_rec, dy, d):
     return SLIP
 
 
-@njit(cache=True)
+@njit(**JIT_OPTIONS)
 def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_steps,
               max_events, align_samples):
     """Integrate from t = 0 to t_end. See the module docstring.
@@ -272,6 +284,15 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
         for i in range(NY):
             f1[i] = K[6, i]
         evaluate(t1, ynew, phase, par, ag, dt_rec, f1, d1)
+        if not _all_finite(d1):
+            # a finite state whose forces are not: retried with a smaller step, as above
+            counters[0] -= 1
+            counters[1] += 1
+            h = hh * 0.2
+            if h < 1e-14:
+                status = ERR_NAN
+                break
+            continue
         _event_values(phase, case, d1, ga1)
 
         # --- events: earliest sign change of ga (from <= 0 to > 0) within the step ----------
