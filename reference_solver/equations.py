@@ -339,9 +339,16 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         # ---- physical gap model (PHYSICS.md §3) -------------------------------------------
         kv = par[P_KV]
         cv = par[P_CV]
+        # the unilateral element N = max(0, kv delta + cv delta_dot) (PHYSICS.md §3). Its
+        # argument, the force the element would have to pull with, is the liftoff event
+        # function; the force itself never pulls. The max matters at the located liftoff,
+        # which lies by construction just past the root (to the event tolerance and the
+        # interpolant's error), and inside the step that straddles it.
+        n_gap = 0.0
         if phase != FLIGHT:
-            N = kv * dl + cv * dld
-        ev_b = N  # contact force; liftoff when it falls to zero
+            n_gap = kv * dl + cv * dld
+            N = n_gap if n_gap > 0.0 else 0.0
+        ev_b = n_gap  # liftoff when it falls to zero
         # mb q_ddot = F_b + N n + F_mu,
         # q_ddot = (1 + dl/R)(J a + kappa e_z) + (2 dld / R) J v - dl_ddot n
         if phase == STICK:

@@ -9,6 +9,7 @@ from scipy.optimize import brentq
 import reference_solver as rs
 from fps_mj import ground_motion as gm
 from fps_mj.scenario import G, Structure
+from reference_solver import equations as eq
 
 
 PEAKS = ("ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W", "N_max_over_W",
@@ -87,3 +88,49 @@ def test_drop_restitution_equals_e(A, T):
     e_meas = -ev[k + 1]["gap_rate"] / ev[k]["gap_rate"]
     # issue 2: the measured restitution is within 0.01 of e
     assert e_meas == pytest.approx(s.e, abs=0.01)
+
+
+def _uplift_motions():
+    """The uplift pulse of issue 9 (``fps-mj simulate --record pulse --pulse-axis z --pulse-amp
+    1.5 --pulse-period 0.5 --T0 0``, which reported N_min_over_W = -2.7e-7), and a harder one:
+    3 g vertical with 1 g horizontal over 0.3 s on flexible columns (T0 = 2 s), which lifts off
+    and lands again some 27 times, from stick and from slip."""
+    z = gm.pulse("z", 3.0, 0.3)
+    x = gm.pulse("x", 1.0, 0.3)
+    return {
+        "cli_pulse": (Structure(T0=0.0), gm.pulse("z", 1.5, 0.5)),
+        "harder": (Structure(T0=2.0), gm.GroundMotion(dt=z.dt, accel=z.accel + x.accel)),
+    }
+
+
+@pytest.mark.parametrize("name", ["cli_pulse", "harder"])
+def test_gap_force_is_never_negative(name):
+    s, motion = _uplift_motions()[name]
+    r = rs.simulate(s, motion, case="physical", output_dt=0.001)
+    assert r.success, r.message
+    kinds = [e["kind"] for e in r.events]
+    assert "liftoff" in kinds and "impact" in kinds  # the runs do reach the unilateral limit
+    # N = max(0, kv delta + cv delta_dot) (PHYSICS.md §3): no tolerance, the element cannot
+    # pull. The peak is taken over every step and event, the series on the output grid.
+    assert np.all(r.N >= 0.0)
+    assert r.peaks["N_min_over_W"] == 0.0  # reached in flight
+    assert all(e["N_after"] >= 0.0 for e in r.events)
+
+
+def test_gap_element_clamps_a_pulling_force_and_keeps_it_as_liftoff_event():
+    # White box: a contact state whose spring-dashpot would pull (kv delta + cv delta_dot < 0)
+    # transmits N = 0, and the event function (the unclamped force) is negative there.
+    s = Structure(T0=0.0)
+    motion = gm.free(1.0)
+    _, st = rs.solver.simulate_with_states(s, motion, case="physical")
+    par = st["par"]
+    y = st["y"][0].copy()
+    y[eq.Y_DL] = 1e-6  # [m] compression
+    y[eq.Y_DLD] = -1.0  # [m/s] opening fast: cv * 1 m/s >> kv * 1e-6 m
+    assert par[eq.P_KV] * y[eq.Y_DL] + par[eq.P_CV] * y[eq.Y_DLD] < 0
+    dy = np.zeros(eq.NY)
+    d = np.zeros(eq.ND)
+    eq.evaluate(0.0, y, eq.STICK, par, st["accel"], st["dt"], dy, d)
+    assert d[eq.D_N] == 0.0
+    assert d[eq.D_EV_B] == pytest.approx(par[eq.P_KV] * y[eq.Y_DL] + par[eq.P_CV] * y[eq.Y_DLD],
+                                         rel=1e-12)  # one multiply-add of round-off
