@@ -238,16 +238,24 @@ def _is_down(label: str) -> bool:
 
 _NPTS_RE = re.compile(r"^\s*NPTS\s*=\s*(\S+?)\s*,?\s*DT\s*=\s*(\S+?)\s*,?\s*(SEC)?\s*,?\s*$",
                       re.IGNORECASE)
-_UNITS_RE = re.compile(r"^\s*ACCELERATION\s+TIME\s+SERIES\s+IN\s+UNITS\s+OF\s+(.+?)\s*$",
-                       re.IGNORECASE)
+#: Line 4 of the older PEER Strong Motion Database files (before NGA):
+#: "  5001    .0050    NPTS, DT".
+_NPTS_OLD_RE = re.compile(r"^\s*(\S+)\s+(\S+)\s+NPTS\s*,\s*DT\s*$", re.IGNORECASE)
+_UNITS_RE = re.compile(r"^\s*ACCELERATION\s+TIME\s+(?:SERIES|HISTORY)\s+IN\s+UNITS\s+OF\s+"
+                       r"(.+?)\s*$", re.IGNORECASE)
+#: Line 2 of the older form: "IMPERIAL VALLEY 10/15/79 2316, EL CENTRO ARRAY #6, 230", the date
+#: (and time) at the end of the event field.
+_OLD_EVENT_RE = re.compile(r"^(.*?)\s+(\d{1,2}/\d{1,2}/\d{2,4}(?:\s+\d{3,4})?)$")
 
 
 def read_at2(path) -> Component:
-    """Read a PEER NGA ``.AT2`` acceleration file.
+    """Read a PEER ``.AT2`` acceleration file, NGA or the older Strong Motion Database form.
 
     The header is four lines: a title, ``EVENT, DATE, STATION, COMPONENT``, ``ACCELERATION TIME
     SERIES IN UNITS OF G`` and ``NPTS= n, DT= dt SEC`` (the comma after the DT value may be
-    missing). The values follow, several per line.
+    missing). The older PEER form reads ``EVENT DATE TIME, STATION, COMPONENT``, ``ACCELERATION
+    TIME HISTORY IN UNITS OF G`` and ``n dt NPTS, DT`` (such as ``  5001    .0050    NPTS,
+    DT``). The values follow, several per line.
 
     Parameters
     ----------
@@ -274,11 +282,11 @@ def read_at2(path) -> Component:
         raise GroundMotionError(f"{p}:3: not a PEER AT2 header: expected 'ACCELERATION TIME "
                                 f"SERIES IN UNITS OF G', got {lines[2].strip()[:60]!r}",
                                 path=p, line=3, value=lines[2].strip())
-    m_npts = _NPTS_RE.match(lines[3])
+    m_npts = _NPTS_RE.match(lines[3]) or _NPTS_OLD_RE.match(lines[3])
     if not m_npts:
-        raise GroundMotionError(f"{p}:4: not a PEER AT2 header: expected 'NPTS= n, DT= dt SEC', "
-                                f"got {lines[3].strip()[:60]!r}", path=p, line=4,
-                                value=lines[3].strip())
+        raise GroundMotionError(f"{p}:4: not a PEER AT2 header: expected 'NPTS= n, DT= dt SEC' "
+                                f"or 'n dt NPTS, DT', got {lines[3].strip()[:60]!r}", path=p,
+                                line=4, value=lines[3].strip())
     unit = m_units.group(1).strip().rstrip(".").lower()
     if unit != "g":
         raise GroundMotionError(f"{p}:3: unknown units {m_units.group(1)!r} in the AT2 header; "
@@ -305,13 +313,18 @@ def read_at2(path) -> Component:
         raise GroundMotionError(f"{p}:4: NPTS = {npts} in the header but the file holds "
                                 f"{len(values)} values", path=p, line=4, value=npts)
 
-    # Line 2: "Loma Prieta, 10/18/1989, Corralitos, UP" -> event, date, station, component.
+    # Line 2: "Loma Prieta, 10/18/1989, Corralitos, UP" -> event, date, station, component;
+    # older form: "IMPERIAL VALLEY 10/15/79 2316, EL CENTRO ARRAY #6, 230".
     parts = [s.strip() for s in lines[1].split(",")]
     if len(parts) >= 4:
         event, date, station, name = parts[0], parts[1], ", ".join(parts[2:-1]), parts[-1]
+    elif len(parts) == 3:
+        m_event = _OLD_EVENT_RE.match(parts[0])
+        event, date = (m_event.group(1), m_event.group(2)) if m_event else (parts[0], "")
+        station, name = parts[1], parts[2]
     else:
         event, date, station, name = lines[1].strip(), "", "", p.stem
-    down = _is_down(name) if len(parts) >= 4 else _is_down(p.stem)
+    down = _is_down(name) if len(parts) >= 3 else _is_down(p.stem)
     return Component(values=np.asarray(values) * G, dt=dt, source=str(p), name=name,
                      event=event, station=station, date=date, down=down)
 
@@ -436,7 +449,8 @@ def read_single_column(path, *, dt: float, units: str) -> Component:
 def read_component(path, *, dt: float | None = None, units: str | None = None) -> Component:
     """Read one component, choosing the reader from the file.
 
-    ``.AT2`` files (or files whose first line starts with ``PEER``) go to :func:`read_at2`;
+    ``.AT2`` files (or files whose first line starts with ``PEER`` or, in the older form,
+    ``PACIFIC ENGINEERING``) go to :func:`read_at2`;
     ``dt`` and ``units``, if given, must then agree with the header. Other files are sniffed: two
     numbers on the first data line mean :func:`read_two_column` (``units`` required), one number
     means :func:`read_single_column` (``dt`` and ``units`` required).
@@ -456,7 +470,7 @@ def read_component(path, *, dt: float | None = None, units: str | None = None) -
     """
     p, lines = _read_lines(path)
     first = next((s for s in lines if s.strip()), "")
-    if p.suffix.lower() == ".at2" or first.strip().upper().startswith("PEER"):
+    if p.suffix.lower() == ".at2" or first.strip().upper().startswith(("PEER", "PACIFIC ENG")):
         comp = read_at2(p)
         if dt is not None and abs(_check_dt(dt, str(p), path=p) - comp.dt) > _DT_RTOL * comp.dt:
             raise GroundMotionError(f"{p}: dt = {dt!r} s given but the AT2 header says "

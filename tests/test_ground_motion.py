@@ -356,6 +356,58 @@ def test_missing_file(tmp_path):
     assert str(missing) in _message(exc) and "no such file" in _message(exc)
 
 
+def _write_old_peer(path: Path, values, *, line4=None, encoding="ascii",
+                    line2=" IMPERIAL VALLEY 10/15/79 2316, EL CENTRO ARRAY #6, 230"):
+    """The older PEER Strong Motion Database form (before NGA), as in its .AT2 files: the date
+    inside the event field, 'TIME HISTORY', and line 4 as '  NPTS    DT    NPTS, DT'."""
+    values = list(values)
+    rows = ["".join(f"{v:15.7E}" for v in values[i:i + 5]) for i in range(0, len(values), 5)]
+    header = ["PACIFIC ENGINEERING AND ANALYSIS STRONG-MOTION DATA", line2,
+              " ACCELERATION TIME HISTORY IN UNITS OF G",
+              f"  {len(values):4d}    .0050    NPTS, DT" if line4 is None else line4]
+    path.write_bytes(("\n".join(header + rows) + "\n").encode(encoding))
+    return path
+
+
+def test_older_peer_header_form_is_read(tmp_path):
+    values = [0.001, -0.0123, 0.2, -0.3, 0.05, 0.0, 0.125]
+    path = _write_old_peer(tmp_path / "H-E06230.AT2", values)
+    assert path.read_text().split("\n")[3] == "     7    .0050    NPTS, DT"
+    comp = gm.read_at2(path)
+    assert comp.dt == 0.005 and len(comp.values) == 7
+    np.testing.assert_allclose(comp.values, np.array(values) * G, rtol=RTOL, atol=0)
+    assert (comp.event, comp.date, comp.station, comp.name) == (
+        "IMPERIAL VALLEY", "10/15/79 2316", "EL CENTRO ARRAY #6", "230")
+    assert not comp.down
+    # Sniffed from its first line whatever the suffix, through load_record.
+    other = tmp_path / "elc6_230.txt"
+    other.write_bytes(path.read_bytes())
+    motion = gm.load_record(str(other))
+    np.testing.assert_array_equal(motion.accel[:, 0], comp.values)
+    # A vertical of that form positive downward is negated like an NGA one.
+    dwn = _write_old_peer(tmp_path / "H-E06DWN.AT2", values,
+                          line2=" IMPERIAL VALLEY 10/15/79 2316, EL CENTRO ARRAY #6, DWN")
+    assert gm.read_at2(dwn).down
+
+
+@pytest.mark.parametrize("line4,what", [
+    ("  5001    NPTS, DT", "not a PEER AT2 header"),       # one number
+    ("  5001    .0050    NPTS", "not a PEER AT2 header"),   # no DT label
+    ("  5001    .0050    DT, NPTS", "not a PEER AT2 header"),
+    ("  50x1    .0050    NPTS, DT", "malformed NPTS '50x1'"),
+    ("     7    .00.5    NPTS, DT", "malformed DT '.00.5'"),
+    ("     7    -.005    NPTS, DT", "DT must be > 0"),
+    ("  5001    .0050    NPTS, DT", "NPTS = 5001 in the header but the file holds 7 values"),
+])
+def test_older_peer_header_malformed_is_refused_with_file_and_line(tmp_path, line4, what):
+    path = _write_old_peer(tmp_path / "bad.AT2", [0.1] * 7, line4=line4)
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_at2(path)
+    msg = _message(exc)
+    assert what in msg
+    _names_file(exc, path, 4)
+
+
 def test_header_not_at2(tmp_path):
     path = tmp_path / "junk.AT2"
     path.write_text("hello\nworld\nthis is not\nan AT2 file\n1 2 3\n")
