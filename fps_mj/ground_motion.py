@@ -190,20 +190,51 @@ def _check_dt(dt, where: str, *, path=None) -> float:
     return float(dt)
 
 
+_NEWLINE_RE = re.compile(r"\r\n|\r|\n")
+
+
 def _read_lines(path) -> tuple[Path, list[str]]:
+    """The lines of a record file, decoded as UTF-8 (a byte-order mark dropped) or, failing
+    that, as Latin-1.
+
+    Header and comment lines are text in whatever encoding the agency wrote (a station name such
+    as "Viña del Mar" in Latin-1); data lines are ASCII, which both decodings read alike and
+    the readers check (:func:`_check_ascii`). Lines end at LF, CR LF or CR only, so that line
+    numbers count what an editor shows whatever the header holds. A NUL byte means the file is
+    not text (binary, or UTF-16).
+    """
     p = Path(path)
     if not p.exists():
         raise GroundMotionError(f"{p}: no such file", path=p)
     if not p.is_file():
         raise GroundMotionError(f"{p}: not a regular file", path=p)
     try:
-        text = p.read_text(encoding="utf-8", errors="strict")
-    except UnicodeDecodeError as exc:
-        raise GroundMotionError(f"{p}: not a text file ({exc.reason} at byte {exc.start})",
-                                path=p) from None
+        raw = p.read_bytes()
     except OSError as exc:
         raise GroundMotionError(f"{p}: cannot read ({exc.strerror})", path=p) from None
-    return p, text.splitlines()
+    nul = raw.find(b"\0")
+    if nul >= 0:
+        raise GroundMotionError(f"{p}: not a text file (NUL byte at byte {nul})", path=p)
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")  # every byte is a character: never fails
+    lines = _NEWLINE_RE.split(text)
+    if lines[-1] == "":
+        lines.pop()  # the final line end (or an empty file)
+    return p, lines
+
+
+def _check_ascii(lines: list[str], start: int, p: Path) -> None:
+    """Data lines ``lines[start:]`` must be ASCII: a number never holds another character, and
+    one such as a no-break space would otherwise pass as a separator."""
+    if "".join(lines[start:]).isascii():
+        return
+    for i, line in enumerate(lines[start:], start=start + 1):
+        if not line.isascii():
+            ch = next(c for c in line if not c.isascii())
+            raise GroundMotionError(f"{p}:{i}: non-ASCII character {ch!r} in a data line",
+                                    path=p, line=i, value=line.strip())
 
 
 def _parse_float(token: str, p: Path, line: int) -> float:
@@ -220,6 +251,7 @@ def _parse_float(token: str, p: Path, line: int) -> float:
 
 def _parse_block(lines: list[str], start: int, p: Path) -> np.ndarray:
     """All white-space separated numbers of ``lines[start:]``; errors name the file and line."""
+    _check_ascii(lines, start, p)
     try:
         values = np.array(" ".join(lines[start:]).split(), dtype=float)
     except ValueError:
@@ -369,6 +401,8 @@ def read_two_column(path, *, units: str) -> Component:
         if not t and not header_seen and not _looks_numeric(tokens[0]):
             header_seen = True
             continue
+        if not line.isascii():
+            _check_ascii(lines, i - 1, p)  # raises, naming this line
         if len(tokens) != 2:
             raise GroundMotionError(f"{p}:{i}: expected two columns (t, a), got {len(tokens)}",
                                     path=p, line=i, value=s)
@@ -434,6 +468,7 @@ def read_single_column(path, *, dt: float, units: str) -> Component:
     p, lines = _read_lines(path)
     dt = _check_dt(dt, str(p), path=p)
     factor = _unit_factor(units, p)
+    _check_ascii(lines, 0, p)
     for i, line in enumerate(lines, start=1):
         if len(line.split()) > 1:
             raise GroundMotionError(f"{p}:{i}: expected one value a line, "

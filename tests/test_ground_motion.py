@@ -408,6 +408,84 @@ def test_older_peer_header_malformed_is_refused_with_file_and_line(tmp_path, lin
     _names_file(exc, path, 4)
 
 
+def _nga_at2_bytes(values, *, line2: str, encoding: str, bom: bool = False) -> bytes:
+    rows = ["".join(f"{v:15.7E}" for v in values[i:i + 5]) for i in range(0, len(values), 5)]
+    header = ["PEER NGA STRONG MOTION DATABASE RECORD", line2,
+              "ACCELERATION TIME SERIES IN UNITS OF G", f"NPTS= {len(values):6d}, DT= .0100 SEC,"]
+    data = ("\n".join(header + rows) + "\n").encode(encoding)
+    return (b"\xef\xbb\xbf" if bom else b"") + data
+
+
+@pytest.mark.parametrize("encoding,bom", [("latin-1", False), ("utf-8", False), ("utf-8", True)])
+def test_header_in_latin1_or_utf8_is_read(tmp_path, encoding, bom):
+    # Valparaiso 1985 at Viña del Mar, one of the paper's records: the station name in the
+    # header is Latin-1 in files from some agencies, UTF-8 in others; the data are ASCII.
+    values = [0.01, -0.35, 0.2, 0.0, 0.125, -0.05]
+    path = tmp_path / "VINA200.AT2"
+    path.write_bytes(_nga_at2_bytes(values, line2="Valparaíso Chile, 3/3/1985, Viña del Mar, 200",
+                                    encoding=encoding, bom=bom))
+    if encoding == "latin-1":
+        with pytest.raises(UnicodeDecodeError):
+            path.read_bytes().decode("utf-8")  # the case of the issue: not UTF-8
+    comp = gm.read_at2(path)
+    assert (comp.event, comp.station, comp.name) == ("Valparaíso Chile", "Viña del Mar", "200")
+    np.testing.assert_allclose(comp.values, np.array(values) * G, rtol=RTOL, atol=0)
+    motion = gm.load_record(str(path))  # and through the sniffing entry point
+    assert motion.station == "Viña del Mar"
+
+
+def test_latin1_header_line_of_a_two_column_file(tmp_path):
+    path = tmp_path / "vina.csv"
+    path.write_bytes("tiempo (s);aceleración (g)\n0.00;0.1\n0.01;-0.2\n0.02;0.3\n"
+                     .encode("latin-1"))
+    comp = gm.read_two_column(path, units="g")
+    np.testing.assert_allclose(comp.values, np.array([0.1, -0.2, 0.3]) * G, rtol=RTOL, atol=0)
+
+
+def test_non_ascii_in_a_data_line_names_file_and_line(tmp_path):
+    # A no-break space (Latin-1 0xA0) would pass for a separator if the data were not checked.
+    values = [0.1] * 12
+    data = _nga_at2_bytes(values, line2="Test, 1/1/2000, Viña, 90", encoding="latin-1")
+    lines = data.split(b"\n")
+    lines[5] = lines[5].replace(b" ", b"\xa0", 1)  # line 6: the second data line
+    path = tmp_path / "nbsp.AT2"
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_at2(path)
+    assert "non-ASCII" in _message(exc)
+    _names_file(exc, path, 6)
+    col = tmp_path / "deg.acc"
+    col.write_bytes("0.1\n0.2°\n".encode("latin-1"))
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_single_column(col, dt=0.01, units="g")
+    _names_file(exc, col, 2)
+    two = tmp_path / "deg.csv"
+    two.write_bytes("t,a\n0,0.1\n0.01,0.2°\n".encode("latin-1"))
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_two_column(two, units="g")
+    _names_file(exc, two, 3)
+
+
+def test_binary_file_is_not_a_text_file(tmp_path):
+    path = tmp_path / "rec.AT2"
+    path.write_bytes("PEER".encode("utf-16"))  # UTF-16: NUL bytes
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_at2(path)
+    assert "not a text file" in _message(exc)
+    _names_file(exc, path)
+
+
+def test_line_numbers_count_only_line_ends(tmp_path):
+    # Latin-1 0x85 decodes to U+0085, which str.splitlines() would take for a line end.
+    values = [0.1] * 6 + ["nan"]
+    path = _write_at2(tmp_path / "nel.AT2", values)
+    raw = path.read_bytes().replace(b"Test Station", b"Test\x85Station")
+    path.write_bytes(raw)
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_at2(path)
+    _names_file(exc, path, 6)  # 4 header lines, 5 values on line 5, the NaN on line 6
+
+
 def test_header_not_at2(tmp_path):
     path = tmp_path / "junk.AT2"
     path.write_text("hello\nworld\nthis is not\nan AT2 file\n1 2 3\n")
