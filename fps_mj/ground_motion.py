@@ -12,12 +12,13 @@ Sources of a record (:func:`load_record`):
 - ``"FILE[,FILE,FILE]"``: the x, y and z components in that order;
 - a folder holding three files recognisable as H1, H2 and V by their PEER-style suffixes.
 
-Readers: :func:`read_at2` (PEER NGA ``.AT2``, in g), :func:`read_two_column` (t, a text or CSV
-with a stated unit) and :func:`read_single_column` (one value a line, no header: the caller gives
-``dt`` and the unit). Bad input raises :class:`GroundMotionError`, a one-line message that names
-the file and the field or line. Nothing is silently repaired: the only documented adjustments
-(unequal lengths truncated to the shortest, a ``DWN`` vertical negated, an optional resampling)
-each leave a line in :attr:`GroundMotion.notes`.
+Readers: :func:`read_at2` (PEER ``.AT2``, NGA or the older form, in g), :func:`read_two_column`
+(t, a text or CSV with a stated unit) and :func:`read_single_column` (one value a line, no header:
+the caller gives ``dt`` and the unit). Bad input raises :class:`GroundMotionError`, a one-line
+message that names the file and the field or line; a sample that is not finite or beyond the
+physical bound :data:`MAX_RECORD_ACCEL` is bad input. Nothing is silently repaired: the only
+documented adjustments (unequal lengths truncated to the shortest, a ``DWN`` vertical negated, an
+optional resampling) each leave a line in :attr:`GroundMotion.notes`.
 
 This module is pure numpy and imports nothing of MuJoCo.
 """
@@ -41,6 +42,7 @@ __all__ = [
     "Component",
     "GroundMotion",
     "GroundMotionError",
+    "MAX_RECORD_ACCEL",
     "free",
     "from_components",
     "load_record",
@@ -65,6 +67,18 @@ _DT_RTOL = 1e-6
 #: carry a rounding error of half their last digit; 1e-3 dt accepts 6 significant digits at
 #: dt = 0.005 s and rejects any dropped or repeated sample (a deviation of a whole dt).
 _GRID_TOL = 1e-3
+
+#: Physical bound on the acceleration of a sample read from a file: |a| <= 10 g [m/s^2].
+#:
+#: The largest ground accelerations ever recorded are about 4 g: 4.36 g (4278 cm/s^2, vector sum
+#: of the three components) at KiK-net station IWTH25 in the 2008 Iwate-Miyagi Nairiku
+#: earthquake (Aoi, Kunugi & Fujiwara 2008, Science 322, 727; Yamada, Mori & Heaton 2009,
+#: Seismol. Res. Lett. 80, 559), and 2.7 g at K-NET MYG004 in the 2011 Tohoku earthquake. The
+#: bound leaves a margin of more than 2 on the largest record, and still refuses a corrupt
+#: sample (such as 1e30) or a file in cm/s^2 read as g (a 0.1 g record would read as 98 g). It
+#: is checked where records are read; a motion built in code (a pulse, a scaled record) may
+#: exceed it, and the engines then follow it or end as a failed run.
+MAX_RECORD_ACCEL = 10.0 * G
 
 
 class GroundMotionError(InputError):
@@ -264,6 +278,34 @@ def _parse_block(lines: list[str], start: int, p: Path) -> np.ndarray:
     raise AssertionError("unreachable: a bad token was not found again")  # pragma: no cover
 
 
+def _check_bound(values_si: np.ndarray, raw: np.ndarray, unit: str, p: Path, line_of) -> None:
+    """Refuse a sample beyond :data:`MAX_RECORD_ACCEL`, naming the file and line.
+
+    ``values_si`` [m/s^2] and ``raw`` (as written in the file, in ``unit``) have the same
+    length; ``line_of(k)`` is the 1-based line of sample ``k``.
+    """
+    bad = np.flatnonzero(np.abs(values_si) > MAX_RECORD_ACCEL)
+    if not bad.size:
+        return
+    k = int(bad[0])
+    line = line_of(k)
+    raise GroundMotionError(
+        f"{p}:{line}: sample {float(raw[k]):g} {unit} = {values_si[k] / G:.4g} g is beyond the "
+        f"physical bound |a| <= {MAX_RECORD_ACCEL / G:g} g (over twice the largest ground "
+        f"acceleration ever recorded); check the file and its units", path=p, line=line,
+        value=float(raw[k]))
+
+
+def _line_of_value(lines: list[str], start: int, k: int) -> int:
+    """1-based line of the ``k``-th white-space separated value of ``lines[start:]``."""
+    count = 0
+    for i, line in enumerate(lines[start:], start=start + 1):
+        count += len(line.split())
+        if count > k:
+            return i
+    raise AssertionError(f"value {k} is not in the block")  # pragma: no cover
+
+
 def _is_down(label: str) -> bool:
     return re.search(r"(DWN|DOWN)", label.upper()) is not None
 
@@ -303,7 +345,8 @@ def read_at2(path) -> Component:
     ------
     GroundMotionError
         Missing file; a header that is not AT2; units other than g; NPTS that disagrees with the
-        number of values; DT <= 0; a malformed or non-finite value (named by line).
+        number of values; DT <= 0; a malformed or non-finite value, or one beyond
+        :data:`MAX_RECORD_ACCEL` (named by line).
     """
     p, lines = _read_lines(path)
     if len(lines) < 4:
@@ -357,6 +400,7 @@ def read_at2(path) -> Component:
     else:
         event, date, station, name = lines[1].strip(), "", "", p.stem
     down = _is_down(name) if len(parts) >= 3 else _is_down(p.stem)
+    _check_bound(values * G, values, "g", p, lambda k: _line_of_value(lines, 4, k))
     return Component(values=np.asarray(values) * G, dt=dt, source=str(p), name=name,
                      event=event, station=station, date=date, down=down)
 
@@ -385,7 +429,8 @@ def read_two_column(path, *, units: str) -> Component:
     ------
     GroundMotionError
         Missing file, unknown units, a line without exactly two numbers, a non-uniform or
-        non-increasing time column (named by line), non-finite values, fewer than two samples.
+        non-increasing time column (named by line), non-finite values or values beyond
+        :data:`MAX_RECORD_ACCEL` (named by line), fewer than two samples.
     """
     p, lines = _read_lines(path)
     factor = _unit_factor(units, p)
@@ -431,6 +476,7 @@ def read_two_column(path, *, units: str) -> Component:
     notes = ()
     if tt[0] != 0.0:
         notes = (f"{p.name}: time column starts at {tt[0]!r} s; shifted to start at 0",)
+    _check_bound(np.asarray(a) * factor, np.asarray(a), units, p, lambda k: lineno[k])
     return Component(values=np.asarray(a) * factor, dt=float(dt), source=str(p), name=p.stem,
                      down=_is_down(p.stem), notes=notes)
 
@@ -463,7 +509,7 @@ def read_single_column(path, *, dt: float, units: str) -> Component:
     ------
     GroundMotionError
         Missing file, dt <= 0, unknown units, a line with other than one number, non-finite
-        values (named by line), an empty file.
+        values or values beyond :data:`MAX_RECORD_ACCEL` (named by line), an empty file.
     """
     p, lines = _read_lines(path)
     dt = _check_dt(dt, str(p), path=p)
@@ -477,6 +523,7 @@ def read_single_column(path, *, dt: float, units: str) -> Component:
     values = _parse_block(lines, 0, p)
     if not len(values):
         raise GroundMotionError(f"{p}: no samples", path=p)
+    _check_bound(values * factor, values, units, p, lambda k: _line_of_value(lines, 0, k))
     return Component(values=np.asarray(values) * factor, dt=dt, source=str(p), name=p.stem,
                      down=_is_down(p.stem))
 
@@ -583,7 +630,8 @@ class GroundMotion:
         Time step [s].
     accel : ndarray, shape (n x 3)
         Ground acceleration [m/s^2]; columns x, y (horizontal) and z (vertical, up positive).
-        Read-only.
+        Read-only. Finite; the physical bound :data:`MAX_RECORD_ACCEL` is checked by the file
+        readers, not here, so that a motion built in code may exceed it.
     event, station : str
         Metadata (empty for synthetic motions).
     component_names : tuple of 3 str

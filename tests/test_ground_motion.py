@@ -527,6 +527,57 @@ def test_non_finite_sample_names_line(tmp_path, token):
     assert f"{col}:3" in _message(exc)
 
 
+@pytest.mark.parametrize("token", ["1.0E+30", "-1.0E+30", "10.5"])
+def test_sample_beyond_the_physical_bound_names_file_and_line(tmp_path, token):
+    # The record: one absurd sample (1e30 g) reached the solver and crashed it.
+    values = [0.1] * 12
+    values[7] = token  # row 2 of 5 values -> line 6
+    path = _write_at2(tmp_path / "spike.AT2", values)
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_at2(path)
+    msg = _message(exc)
+    assert "physical bound" in msg and "10 g" in msg
+    _names_file(exc, path, 6)
+    assert exc.value.value == float(token)
+
+
+def test_physical_bound_is_ten_g_and_applies_in_si_to_every_reader(tmp_path):
+    assert gm.MAX_RECORD_ACCEL == 10.0 * G  # the documented value (see its docstring)
+    # Just inside the bound is a record like any other (the largest ever recorded is ~4.4 g).
+    ok = _write_at2(tmp_path / "big.AT2", [9.99, -9.99, 0.0])
+    np.testing.assert_allclose(gm.read_at2(ok).values, [9.99 * G, -9.99 * G, 0.0], rtol=RTOL)
+    # A file in cm/s^2 read as g: 0.25 g = 245 cm/s^2 would be 245 g.
+    col = tmp_path / "gal.acc"
+    col.write_text("0.0\n12.5\n-245.3\n")
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_single_column(col, dt=0.01, units="g")
+    assert "check the file and its units" in _message(exc)
+    _names_file(exc, col, 2)
+    # The same file in its own unit is fine: the bound is on m/s^2, not on the number.
+    assert gm.read_single_column(col, dt=0.01, units="gal").values[2] == pytest.approx(-2.453)
+    two = tmp_path / "big.csv"
+    two.write_text("t,a\n0,0\n0.01,99\n0.02,-99\n")  # m/s^2: 99 > 10 g = 98.1 m/s^2
+    with pytest.raises(gm.GroundMotionError) as exc:
+        gm.read_two_column(two, units="m/s2")
+    _names_file(exc, two, 3)
+
+
+def test_cli_record_beyond_the_bound_is_one_line_naming_file_and_line(tmp_path):
+    import subprocess
+    import sys
+
+    values = [0.01 * math.sin(0.3 * i) for i in range(400)]
+    values[203] = 1e30  # line 4 + 203 // 5 + 1 = 45
+    path = _write_at2(tmp_path / "RSN0_SPIKE000.AT2", values)
+    proc = subprocess.run([sys.executable, "-m", "fps_mj.cli", "simulate", "--engine",
+                           "reference", "--record", str(path), "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr  # no traceback
+    assert f"{path}:45:" in lines[0] and "physical bound" in lines[0]
+
+
 def test_malformed_number_names_line(tmp_path):
     path = _write_at2(tmp_path / "bad.AT2", [0.1] * 4 + ["1.2.3"] + [0.1] * 3)
     with pytest.raises(gm.GroundMotionError) as exc:

@@ -67,3 +67,22 @@ def test_absurd_sample_built_directly_fails_the_run(case):
     _assert_failed_with_message(r)
     assert r.t[-1] <= 500 * base.dt  # it stopped at the spike, not after
 
+
+def _violent_motions():
+    """In-bounds (at most 9.5 g, below ground_motion.MAX_RECORD_ACCEL) but violent inputs: a
+    9 g, 2 s horizontal pulse and 5 s of 9.5 g random steps on all three axes. Both throw the
+    slider off a 1 m dish within the first second."""
+    rng = np.random.default_rng(1)
+    noise = np.clip(rng.normal(0.0, 4.0 * G, (501, 3)), -9.5 * G, 9.5 * G)
+    return {"pulse": gm.pulse("x", 9.0, 2.0),
+            "noise": gm.GroundMotion(dt=0.01, accel=noise)}
+
+
+@pytest.mark.parametrize("name", ["pulse", "noise"])
+@pytest.mark.parametrize("case", SPHERICAL)
+def test_violent_in_bounds_motion_fails_the_run_off_the_dish(name, case):
+    motion = _violent_motions()[name]
+    assert np.max(np.abs(motion.accel)) <= gm.MAX_RECORD_ACCEL
+    r = rs.simulate(Structure(), motion, case=case)
+    _assert_failed_with_message(r)
+    assert "left the dish" in r.message
