@@ -31,9 +31,9 @@ import numpy as np
 from numba import njit
 
 from .equations import (
-    CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL, D_DRIVEX, D_DRIVEY, D_SLAVED, D_EV_A, D_EV_B,
-    D_FX, D_FY, D_N, D_QX, D_QY, D_VX, D_VY, FLIGHT, JIT_OPTIONS, ND, NY, P_CASE, P_KV, P_R, SLIP,
-    STICK, Y_DL, Y_DLD, Y_EGAP, Y_V1, Y_V2, evaluate,
+    CASE_III, CASE_PHYSICAL, D_DRIVEX, D_DRIVEY, D_SLAVED, D_EV_A, D_EV_B, D_FX, D_FY, D_N, D_QX,
+    D_QY, D_VX, D_VY, FLIGHT, JIT_OPTIONS, ND, NY, P_CASE, P_KV, P_R, SLIP, STICK, Y_DL, Y_DLD,
+    Y_EGAP, Y_V1, Y_V2, evaluate,
 )
 
 # Event kinds recorded in the event log.
