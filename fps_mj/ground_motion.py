@@ -73,11 +73,11 @@ _GRID_TOL = 1e-3
 #: The largest ground accelerations ever recorded are about 4 g: 4.36 g (4278 cm/s^2, vector sum
 #: of the three components) at KiK-net station IWTH25 in the 2008 Iwate-Miyagi Nairiku
 #: earthquake (Aoi, Kunugi & Fujiwara 2008, Science 322, 727; Yamada, Mori & Heaton 2009,
-#: Seismol. Res. Lett. 80, 559), and 2.7 g at K-NET MYG004 in the 2011 Tohoku earthquake. The
-#: bound leaves a margin of more than 2 on the largest record, and still refuses a corrupt
-#: sample (such as 1e30) or a file in cm/s^2 read as g (a 0.1 g record would read as 98 g). It
-#: is checked where records are read; a motion built in code (a pulse, a scaled record) may
-#: exceed it, and the engines then follow it or end as a failed run.
+#: Seismol. Res. Lett. 80, 559), and 2.7 g (north-south) at K-NET MYG004 in the 2011 Tohoku
+#: earthquake. The bound leaves a margin of more than 2 on the largest record, and still refuses
+#: a corrupt sample (such as 1e30) or a file in cm/s^2 read as g (a 0.1 g record would read as
+#: 98 g). It is checked where records are read; a motion built in code (a pulse, a scaled
+#: record) may exceed it, and the engines then follow it or end as a failed run.
 MAX_RECORD_ACCEL = 10.0 * G
 
 
