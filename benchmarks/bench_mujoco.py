@@ -20,8 +20,8 @@ import dataclasses
 import time
 
 from fps_mj.core import ground_motion
-from fps_mj.engines.mujoco import MujocoSettings, compile_model, simulate
 from fps_mj.core.structure import Structure
+from fps_mj.engines.mujoco import MujocoSettings, compile_model, simulate
 
 
 def bench(settings: MujocoSettings, structure: Structure, motion, repeat: int) -> dict:

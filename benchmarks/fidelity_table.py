@@ -43,11 +43,10 @@ import numpy as np
 
 import reference_solver
 from fps_mj.core import ground_motion as gm
+from fps_mj.core.structure import G, Structure
 from fps_mj.engines.mujoco import engine as me
 from fps_mj.studies import validate
 from fps_mj.studies.compare import compare_results
-from fps_mj.core.results import Phase
-from fps_mj.core.structure import G, Structure
 
 #: Tolerances of issue 4 / fps-mj validate, applied to every scenario of the set.
 TOL_IV = {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05}

@@ -1,12 +1,13 @@
 """fps-mj: friction pendulum seismic isolators simulated with MuJoCo contacts.
 
-Modules (kept importable without MuJoCo unless named ``mujoco_*``):
+Layers, each importing only those below it (``tests/test_layers.py`` checks it):
 
-- :mod:`fps_mj.core.structure`       physical parameters of the single-storey system (one source of truth)
-- :mod:`fps_mj.core.ground_motion`  reading and building three-component ground motions
-- :mod:`fps_mj.core.results`        the result schema and its files (timeseries.csv, summary.json)
-- :mod:`fps_mj.engines.mujoco`  the MuJoCo model builder and runner
-- :mod:`fps_mj.cli`            the ``fps-mj`` command line
+- :mod:`fps_mj.cli`      the ``fps-mj`` command line (the only argparse code)
+- :mod:`fps_mj.studies`  compare, validate, the paper's comparison, sweeps; and :mod:`viz`
+- :mod:`fps_mj.engines`  the engine registry, the MuJoCo engine, the reference solver's adapter
+  (:mod:`reference_solver` sits here too)
+- :mod:`fps_mj.core`     structures, ground motions, run specifications, results, errors
+  (numpy only)
 """
 
 __version__ = "0.1.0"

@@ -1,4 +1,6 @@
-"""Equations of motion of the single-storey FPS system (paper eqs. 2-3, 11-16; PHYSICS.md §1-3).
+"""Equations of motion of the single-storey FPS system (paper eqs. 2-3, 11-16).
+
+The model is restated in docs/physics.md §1-3.
 
 Everything here is compiled with numba and works on flat float64 arrays so that the integration
 loop in :mod:`reference_solver.integrator` runs without Python overhead.
@@ -19,7 +21,7 @@ State vector ``y`` (indices ``Y_*``)::
 
 The slip velocity is kept in polar form (s, phi) because in 2-D the sliding direction turns while
 the speed goes to zero: s = 0 is then a clean, sign-changing event, and the direction is defined
-even at s = 0 (PHYSICS.md §1, "handle that honestly").
+even at s = 0 (docs/physics.md §1, "handle that honestly").
 
 Model cases (paper Table I):
 
@@ -29,7 +31,7 @@ Model cases (paper Table I):
   joins the base), exact N from the constraint.
 - IV: eq. 3, flexible columns (k_z, c_z), exact N from the constraint.
 - physical: case IV plus a unilateral spring-dashpot gap element between slider and dish
-  (PHYSICS.md §3): ``N = max(0, kv delta + cv delta_dot)``, flight and impact.
+  (docs/physics.md §3): ``N = max(0, kv delta + cv delta_dot)``, flight and impact.
 
 In III and IV the accelerations and N are solved together at acceleration level (a 3 x 3 linear
 system: the base's equation of motion along the tangent plane and the normal); eq. 16 is an
@@ -203,7 +205,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         qv = xb * vx + yb * vy
         kappa = (vx * vx + vy * vy) / S + qv * qv / (S * S * S)
     else:
-        zb0, S, nx, ny, nz = 0.0, R, 0.0, 0.0, 1.0
+        S, nx, ny, nz = R, 0.0, 0.0, 1.0
         hx = hy = kappa = 0.0
     dl = y[Y_DL] if case == CASE_PHYSICAL else 0.0
     dld = y[Y_DLD] if case == CASE_PHYSICAL else 0.0
@@ -336,10 +338,10 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         d[D_FPX] = -N * nx  # = N x_b / R (eq. 3)
         d[D_FPY] = -N * ny
     else:
-        # ---- physical gap model (PHYSICS.md §3) -------------------------------------------
+        # ---- physical gap model (docs/physics.md §3) -------------------------------------------
         kv = par[P_KV]
         cv = par[P_CV]
-        # the unilateral element N = max(0, kv delta + cv delta_dot) (PHYSICS.md §3). Its
+        # the unilateral element N = max(0, kv delta + cv delta_dot) (docs/physics.md §3). Its
         # argument, the force the element would have to pull with, is the liftoff event
         # function; the force itself never pulls. The max matters at the located liftoff,
         # which lies by construction just past the root (to the event tolerance and the
@@ -419,7 +421,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         d[D_VX] = -ms * (ax + agx)
         d[D_VY] = -ms * (ay + agy)
 
-    # --- energy (PHYSICS.md §7): input = kinetic + potential + friction + viscous (+ gap) --
+    # --- energy (docs/physics.md §7): input = kinetic + potential + friction + viscous (+ gap) --
     zs_dot = 0.0
     if not rigid:
         zs_dot = y[Y_VSZ] if case >= CASE_IV else qdz

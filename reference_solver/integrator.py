@@ -7,7 +7,7 @@ The loop is compiled with numba. It
   (the slip direction's error weighted by the speed, i.e. as the velocity error it causes),
   never stepping across a sample of the ground-motion record (the input is piecewise linear, so
   each step sees a smooth right-hand side);
-- locates the phase changes as events (paper eqs. 11-12; PHYSICS.md §1, §3): a root of the
+- locates the phase changes as events (paper eqs. 11-12; docs/physics.md §1, §3): a root of the
   phase's event function is bracketed on the step's cubic Hermite interpolant, refined by
   bisection to ``EVENT_TTOL`` in time, and the state at the event is recomputed by a fresh
   Dormand-Prince step from the start of the step (fifth order, not the interpolant's third);
@@ -31,9 +31,35 @@ import numpy as np
 from numba import njit
 
 from .equations import (
-    CASE_III, CASE_PHYSICAL, D_DRIVEX, D_DRIVEY, D_SLAVED, D_EV_A, D_EV_B, D_FX, D_FY, D_N, D_QX,
-    D_QY, D_VX, D_VY, FLIGHT, JIT_OPTIONS, ND, NY, P_CASE, P_KV, P_R, SLIP, STICK, Y_DL, Y_DLD,
-    Y_EGAP, Y_V1, Y_V2, evaluate,
+    CASE_III,
+    CASE_PHYSICAL,
+    D_DRIVEX,
+    D_DRIVEY,
+    D_EV_A,
+    D_EV_B,
+    D_FX,
+    D_FY,
+    D_N,
+    D_QX,
+    D_QY,
+    D_SLAVED,
+    D_VX,
+    D_VY,
+    FLIGHT,
+    JIT_OPTIONS,
+    ND,
+    NY,
+    P_CASE,
+    P_KV,
+    P_R,
+    SLIP,
+    STICK,
+    Y_DL,
+    Y_DLD,
+    Y_EGAP,
+    Y_V1,
+    Y_V2,
+    evaluate,
 )
 
 # Event kinds recorded in the event log.
@@ -134,7 +160,7 @@ def _event_values(phase, case, d, ga):
 @njit(**JIT_OPTIONS)
 def _slip_direction(dx, dyv):
     """Direction phi [rad] of a slip that starts from rest: that of the tangential resultant
-    (dx, dyv) that the friction cone can no longer hold (PHYSICS.md §1, eq. 11).
+    (dx, dyv) that the friction cone can no longer hold (docs/physics.md §1, eq. 11).
 
     With the isotropic base mass of cases I, II, IV and the gap model, the acceleration is then
     parallel to the velocity's direction. In case III the superstructure's vertical inertia
@@ -364,7 +390,7 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             d0_qy = d0[D_QY]
             dld_before = y[Y_DLD]
             if fired == 1:
-                # liftoff: the gap force reached zero (PHYSICS.md §3)
+                # liftoff: the gap force reached zero (docs/physics.md §3)
                 vx = vy = 0.0
                 if phase == SLIP:
                     vx = y[Y_V1] * math.cos(y[Y_V2])

@@ -1,8 +1,9 @@
 """Public entry point of the reference solver: :func:`simulate`.
 
 Builds the parameter and state arrays of :mod:`reference_solver.equations` from a
-:class:`fps_mj.core.structure.Structure` and a :class:`fps_mj.core.ground_motion.GroundMotion`, runs the
-compiled event-driven integrator, and packs a :class:`fps_mj.core.results.SimulationResult`.
+:class:`fps_mj.core.structure.Structure` and a :class:`fps_mj.core.ground_motion.GroundMotion`,
+runs the compiled event-driven integrator, and packs a
+:class:`fps_mj.core.results.SimulationResult`.
 Imports nothing of MuJoCo.
 """
 
@@ -15,6 +16,7 @@ import time
 import numpy as np
 
 from fps_mj.core.results import SimulationResult, Status, compute_peaks
+from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import G, ParameterError, Structure
 
 from . import kernel_cache
@@ -23,7 +25,6 @@ kernel_cache.purge_stale()  # before the kernels' first call loads numba's cache
 
 from . import equations as eq  # noqa: E402
 from . import integrator as itg  # noqa: E402
-
 from .settings import CASES, ReferenceSettings  # noqa: E402
 
 if tuple(eq.CASE_CODES) != CASES:  # pragma: no cover - a programming error
@@ -94,9 +95,9 @@ def _check_inputs(structure, motion, case, ub0, output_dt):
 
 
 def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0,
-             output_dt: float = 0.005, settings: ReferenceSettings | None = None
+             output_dt: float = OUTPUT_DT, settings: ReferenceSettings | None = None
              ) -> SimulationResult:
-    """Simulate the single-storey FPS system of PHYSICS.md §1 under a ground motion.
+    """Simulate the single-storey FPS system of docs/physics.md §1 under a ground motion.
 
     Parameters
     ----------
@@ -124,7 +125,7 @@ def simulate(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0
 
 
 def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0: float = 0.0,
-                         output_dt: float = 0.005, settings: ReferenceSettings | None = None):
+                         output_dt: float = OUTPUT_DT, settings: ReferenceSettings | None = None):
     """As :func:`simulate`, and also the raw solver states for white-box checks.
 
     Returns
@@ -204,7 +205,7 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
 
 
 def _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok) -> dict:
-    """Energy terms at the end of the run [J] (PHYSICS.md §7)."""
+    """Energy terms at the end of the run [J] (docs/physics.md §7)."""
     if not ok or Y.shape[0] == 0:
         return {k: float("nan") for k in ("input", "kinetic", "potential", "friction",
                                           "viscous", "impact", "residual",

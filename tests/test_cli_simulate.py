@@ -1,4 +1,4 @@
-"""`fps-mj simulate --engine reference` against the INTERFACE.md contract."""
+"""`fps-mj simulate --engine reference` against the docs/interface.md contract."""
 
 import json
 import subprocess
@@ -48,7 +48,10 @@ def test_simulate_writes_timeseries_and_summary(tmp_path, capsys):
     (["--R", "0"], "--R"),
     (["--e", "1.5"], "--e"),
     (["--output-dt", "0"], "--output-dt"),
-    (["--components", "xq"], "xq"),
+    (["--components", "xq"], "--components"),
+    (["--reference", "rtol=2"], "rtol"),
+    (["--reference", "bogus=1"], "bogus"),
+    (["--mujoco", "timestep=1e-3"], "--mujoco"),
     (["--record", "/no/such/file.AT2"], "/no/such/file.AT2"),
     (["--ub0", "5"], "ub0"),
 ])
@@ -71,3 +74,56 @@ def test_reference_solver_imports_nothing_of_mujoco():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "False"
+
+
+def test_engine_settings_reach_the_run(tmp_path):
+    out = tmp_path / "o"
+    rc = main(["simulate", "--engine", "reference", "--record", "free", "--duration", "1",
+               "--reference", "rtol=1e-7,h_max=0.005", "--out", str(out)])
+    assert rc == 0
+    params = json.loads((out / "summary.json").read_text())["params"]
+    assert params["solver_rtol"] == 1e-7 and params["solver_h_max"] == 0.005
+
+
+def test_library_errors_use_library_names_and_the_cli_maps_them_to_flags(capsys):
+    from fps_mj.core.errors import InputError
+    from fps_mj.core.runspec import MotionSpec
+
+    with pytest.raises(InputError, match=r"^components must be") as info:
+        MotionSpec(components="xq")
+    assert info.value.argument == "components" and info.value.value == "xq"
+    rc = main(["simulate", "--record", "free", "--components", "xq", "--out", "unused"])
+    assert rc == 2
+    assert capsys.readouterr().err.startswith("fps-mj simulate: error: --components must be")
+
+
+def test_an_internal_error_is_not_reported_as_bad_input(tmp_path, monkeypatch):
+    # a bug (any exception that is not an InputError, a ValueError included) keeps its
+    # traceback: main lets it propagate, and Python exits 1
+    from fps_mj import engines
+
+    def bug(*args, **kwargs):
+        raise ValueError("an internal inconsistency")
+
+    monkeypatch.setattr(engines, "simulate", bug)
+    with pytest.raises(ValueError, match="internal inconsistency"):
+        main(["simulate", "--record", "free", "--duration", "1", "--out", str(tmp_path)])
+    code = ("import sys; from fps_mj import engines; from fps_mj.cli.main import main\n"
+            "def bug(*a, **k): raise ValueError('an internal inconsistency')\n"
+            "engines.simulate = bug\n"
+            f"sys.exit(main(['simulate', '--record', 'free', '--out', {str(tmp_path)!r}]))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 1
+    assert "Traceback" in proc.stderr and "internal inconsistency" in proc.stderr
+
+
+def test_importing_the_engines_changes_no_environment():
+    # nothing rewrites the process environment behind the caller's back (numba's cache is
+    # kept in step with the kernels' sources without NUMBA_CACHE_DIR)
+    code = ("import os, sys; before = dict(os.environ); import reference_solver, fps_mj.engines; "
+            "from fps_mj.core import ground_motion; "
+            "reference_solver.simulate; import reference_solver.solver; "
+            "print(dict(os.environ) == before)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "True"

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from fps_mj.studies import compare, validate
 from fps_mj.cli.main import main
-from fps_mj.core.structure import G, Structure
+from fps_mj.core.structure import Structure
+from fps_mj.studies import compare, validate
 
 pytest.importorskip("mujoco")
 
@@ -25,7 +25,7 @@ def test_compare_writes_json_report_and_both_runs(tmp_path):
     assert set(metrics["quantities"]) == set(compare.QUANTITIES)
     for q in metrics["quantities"].values():
         assert {"mujoco_peak", "reference_peak", "peak_error", "nrmse"} <= set(q)
-    # peak_error follows INTERFACE.md's definition from the two summaries' peaks
+    # peak_error follows docs/interface.md's definition from the two summaries' peaks
     mj = json.loads((out / "mujoco" / "summary.json").read_text())
     ref = json.loads((out / "reference" / "summary.json").read_text())
     W = ref["params"]["W"]

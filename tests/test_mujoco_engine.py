@@ -1,4 +1,4 @@
-"""Physics checks of the MuJoCo engine against closed forms (issue 3, PHYSICS.md §3, §7).
+"""Physics checks of the MuJoCo engine against closed forms (issue 3, docs/physics.md §3, §7).
 
 Every run is short (a few seconds of simulated time) so the file stays well under a minute.
 The ``measure_*`` helpers return the figures the issue asks to report; the tests bound them.
@@ -15,9 +15,9 @@ import pytest
 from scipy.optimize import brentq
 
 from fps_mj.core import ground_motion
-from fps_mj.engines import mujoco as me
 from fps_mj.core.results import Phase, Status
 from fps_mj.core.structure import G, Structure
+from fps_mj.engines import mujoco as me
 
 MJCF = Path(__file__).resolve().parents[1] / "mjcf"
 RIGID = Structure(T0=0.0)
@@ -43,6 +43,16 @@ def test_mjcf_folder_is_not_empty():
     assert list(MJCF.glob("*/scene.xml")), "no scene in mjcf/"
 
 
+def test_shipped_model_files_are_what_the_code_builds(tmp_path):
+    # the code is the source (build_spec, from Structure() and MujocoSettings()); the files in
+    # mjcf/ are its output, regenerated with write_mjcf (mjcf/fps_single_storey/README.md)
+    me.write_mjcf(tmp_path)
+    for name in ("fps_single_storey.xml", "scene.xml"):
+        shipped = (MJCF / "fps_single_storey" / name).read_text()
+        assert shipped == (tmp_path / name).read_text(), (
+            f"mjcf/fps_single_storey/{name} differs from write_mjcf's output: regenerate it")
+
+
 # --- contact mapping: static deflection and restitution ------------------------------------
 
 def measure_static_deflection(structure=RIGID, settings=None):
@@ -58,7 +68,7 @@ def measure_restitution(structure=RIGID, settings=None, v0=0.05):
     """Impact test without gravity: rebound / impact speed of the pivot at first touch [-].
 
     Gravity is switched off (through the spec) so that the contact element alone acts, as in
-    the definition of e (PHYSICS.md §3).
+    the definition of e (docs/physics.md §3).
     """
     z_touch = me.BearingProbe(structure, settings).touch_height()
     probe = me.BearingProbe(structure, settings, gravity=False)
@@ -141,7 +151,7 @@ def test_hfield_initial_gap_comes_from_mujoco_collision():
                                                abs=1e-6)
 
 
-# --- free vibration against the exact rigid pendulum with friction (PHYSICS.md §7) ----------
+# --- free vibration against the exact rigid pendulum with friction (docs/physics.md §7) ----------
 
 def measure_free_vibration(settings=None):
     s = Structure(T0=0.0, mu=0.03, R=1.0)
@@ -155,7 +165,7 @@ def measure_free_vibration(settings=None):
 
 def test_free_vibration_rebound_and_half_period():
     rebound, t_half, _ = measure_free_vibration()
-    # exact rigid pendulum with friction, N = m g cos(theta) + m R theta_dot^2 (PHYSICS.md §7):
+    # exact rigid pendulum with friction, N = m g cos(theta) + m R theta_dot^2 (docs/physics.md §7):
     # first rebound 0.1397 m at t = 1.005 s; issue 3 tolerances 2 % and 1 %
     assert rebound == pytest.approx(0.1397, rel=0.02)
     assert t_half == pytest.approx(1.005, rel=0.01)

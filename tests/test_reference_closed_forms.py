@@ -1,4 +1,4 @@
-"""Reference solver against closed forms (PHYSICS.md §7) and the basic statics of friction."""
+"""Reference solver against closed forms (docs/physics.md §7) and the basic statics of friction."""
 
 import math
 
@@ -10,7 +10,7 @@ import reference_solver as rs
 from fps_mj.core import ground_motion as gm
 from fps_mj.core.structure import G, Structure
 
-X0, R, MU = 0.2, 1.0, 0.03  # the free-vibration scenario of issue 2 / PHYSICS.md §7
+X0, R, MU = 0.2, 1.0, 0.03  # the free-vibration scenario of issue 2 / docs/physics.md §7
 RIGID = Structure(T0=0.0, mu=MU, R=R)
 
 
@@ -21,7 +21,7 @@ def _first_reversal(result):
 
 def exact_rigid_pendulum_rebound():
     """Rigid pendulum with Coulomb friction, integrated by scipy (independent of the solver):
-    m R th'' = -m g sin th - mu N sgn(th'),  N = m g cos th + m R th'^2  (PHYSICS.md §7)."""
+    m R th'' = -m g sin th - mu N sgn(th'),  N = m g cos th + m R th'^2  (docs/physics.md §7)."""
     def rhs(t, z):
         th, w = z
         N = G * math.cos(th) + R * w * w  # per unit mass
@@ -41,7 +41,8 @@ def test_case_I_free_vibration_matches_small_angle_closed_form():
     r = rs.simulate(RIGID, gm.free(duration=3.0), case="I", ub0=X0)
     assert r.success, r.message
     ev = _first_reversal(r)
-    # closed form (PHYSICS.md §7): half period pi sqrt(R/g), amplitude loss 2 mu R; 0.1 % (issue 2)
+    # closed form (docs/physics.md §7): half period pi sqrt(R/g), amplitude loss 2 mu R;
+    # 0.1 % (issue 2)
     assert ev["t"] == pytest.approx(math.pi * math.sqrt(R / G), rel=1e-3)
     assert -ev["ub_x"] == pytest.approx(X0 - 2 * MU * R, rel=1e-3)
     # the closed form is exact for eq. 2, so the solver meets it to its own tolerance
@@ -54,7 +55,7 @@ def test_large_deformation_free_vibration_matches_exact_rigid_pendulum(case):
     r = rs.simulate(RIGID, gm.free(duration=3.0), case=case, ub0=X0)
     assert r.success, r.message
     ev = _first_reversal(r)
-    # PHYSICS.md §7 quotes 0.1397 m to four digits: within 0.2 % (issue 2)
+    # docs/physics.md §7 quotes 0.1397 m to four digits: within 0.2 % (issue 2)
     assert -ev["ub_x"] == pytest.approx(0.1397, rel=2e-3)
     # against the independent scipy integration of the same pendulum, to solver precision
     t_exact, x_exact = exact_rigid_pendulum_rebound()
@@ -69,7 +70,7 @@ def test_free_vibration_comes_to_rest_inside_mu_R(case):
     # the last event is the final stick, and from then on nothing moves
     assert r.events[-1]["kind"] == "stick"
     assert r.phase[-1] == 0
-    # it stops once |x| <= mu R (PHYSICS.md §7); rounding aside, no tolerance is needed
+    # it stops once |x| <= mu R (docs/physics.md §7); rounding aside, no tolerance is needed
     assert abs(r.ub[-1, 0]) <= MU * R * (1 + 1e-9)
     # the closed form for case I: amplitude 0.2 - 2 mu R k after k half cycles: 0.2, 0.14, 0.08,
     # 0.02 -> three reversals, then stuck at -0.02... (sign alternates)

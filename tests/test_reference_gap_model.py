@@ -1,4 +1,4 @@
-"""The physical gap model (PHYSICS.md §3): no-uplift limit, restitution, flight kinematics."""
+"""The physical gap model (docs/physics.md §3): no-uplift limit, restitution, flight kinematics."""
 
 import math
 
@@ -10,7 +10,6 @@ import reference_solver as rs
 from fps_mj.core import ground_motion as gm
 from fps_mj.core.structure import G, Structure
 from reference_solver import equations as eq
-
 
 PEAKS = ("ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W", "N_max_over_W",
          "N_min_over_W")
@@ -110,7 +109,7 @@ def test_gap_force_is_never_negative(name):
     assert r.success, r.message
     kinds = [e["kind"] for e in r.events]
     assert "liftoff" in kinds and "impact" in kinds  # the runs do reach the unilateral limit
-    # N = max(0, kv delta + cv delta_dot) (PHYSICS.md §3): no tolerance, the element cannot
+    # N = max(0, kv delta + cv delta_dot) (docs/physics.md §3): no tolerance, the element cannot
     # pull. The peak is taken over every step and event, the series on the output grid.
     assert np.all(r.N >= 0.0)
     assert r.peaks["N_min_over_W"] == 0.0  # reached in flight

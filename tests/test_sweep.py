@@ -19,12 +19,19 @@ import psutil
 import pytest
 
 import reference_solver
-from fps_mj.core import ground_motion
 from fps_mj.cli.main import main
+from fps_mj.core import ground_motion
 from fps_mj.core.results import PEAK_KEYS
 from fps_mj.core.structure import Structure
-from fps_mj.studies.sweep import (SweepError, expand_runs, load_spec, read_journal, results_columns,
-                          run_sweep, spec_from_dict)
+from fps_mj.studies.sweep import (
+    SweepError,
+    expand_runs,
+    load_spec,
+    read_journal,
+    results_columns,
+    run_sweep,
+    spec_from_dict,
+)
 
 INTERFACE_COLUMNS = ["record", "components", "T0", "alpha", "beta", "engine", "case"]
 
@@ -359,7 +366,54 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
     # the run counts stated in each file's comment
     ("fig6_normal_force.toml", 540), ("fig8_case_I_vs_IV.toml", 120),
     ("fig9_cases_vs_IV.toml", 240), ("fig11_bidirectional.toml", 120),
-    ("mujoco_vs_reference.toml", 90),
+    ("mujoco_vs_reference.toml", 90), ("mujoco_settings.toml", 27),
 ])
 def test_example_specs_parse(name, runs):
     assert len(expand_runs(load_spec(EXAMPLES / name))) == runs
+
+
+def test_engine_settings_are_sweep_axes_of_their_engine_only():
+    spec = spec_from_dict({"records": ["pulse"], "T0": [0.5],
+                           "runs": [{"engine": "reference", "case": "IV"}, {"engine": "mujoco"}],
+                           "mujoco": {"timestep": [5e-4, 1e-3], "dish": ["tangent", "facets"]},
+                           "reference.rtol": [1e-8, 1e-7]})
+    runs = expand_runs(spec)
+    ref = [r for r in runs if r["engine"] == "reference"]
+    mj = [r for r in runs if r["engine"] == "mujoco"]
+    assert (len(ref), len(mj)) == (2, 4)
+    assert all(r["mujoco.timestep"] is None and r["mujoco.dish"] is None for r in ref)
+    assert all(r["reference.rtol"] is None for r in mj)
+    assert {(r["mujoco.dish"], r["mujoco.timestep"]) for r in mj} == {
+        (d, t) for d in ("tangent", "facets") for t in (5e-4, 1e-3)}
+    cols = results_columns(spec)
+    assert {"mujoco.timestep", "mujoco.dish", "reference.rtol"} <= set(cols)
+    # the row key is the run's RunSpec.key(), and the RunSpec carries the settings
+    from fps_mj.studies.sweep import run_spec
+
+    for r in runs:
+        spec_r = run_spec(r)
+        assert spec_r.key() == r["key"]
+        if r["engine"] == "mujoco":
+            assert spec_r.settings.timestep == r["mujoco.timestep"]
+            assert spec_r.settings.dish == r["mujoco.dish"]
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"mujoco": {"timestep": [1e-3]}}, "no run uses"),
+    ({"runs": [{"engine": "mujoco"}], "mujoco": {"bogus": [1]}}, "unknown setting"),
+    ({"runs": [{"engine": "mujoco"}], "mujoco": {"dish": ["sphere"]}}, "must be one of"),
+    ({"runs": [{"engine": "mujoco"}], "mujoco": {"iterations": [2.5]}}, "whole number"),
+])
+def test_bad_engine_settings_in_a_spec_are_refused(data, match):
+    with pytest.raises(SweepError, match=match):
+        spec_from_dict({"records": ["pulse"], **data})
+
+
+def test_engine_settings_from_flags(tmp_path):
+    rc = main(["sweep", "--records", "pulse", "--duration", "1", "--T0", "0.5",
+               "--engines", "mujoco", "--mujoco", "timestep=5e-4,1e-3", "--no-plots",
+               "--workers", "1", "--out", str(tmp_path / "o")])
+    assert rc == 0
+    header, rows = _read_csv(tmp_path / "o" / "results.csv")
+    assert "mujoco.timestep" in header
+    assert sorted(float(r["mujoco.timestep"]) for r in rows) == [5e-4, 1e-3]

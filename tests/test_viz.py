@@ -15,14 +15,17 @@ import math
 
 import numpy as np
 import pytest
-
 from rerun.chunk import RrdReader
 
 from fps_mj.core.results import Phase, SimulationResult, Status
 from fps_mj.core.structure import G, Structure
 from viz import recording
 from viz.recording import (
-    DISH_RINGS, DISH_SEGMENTS, dish_mesh, dish_triangle_count, dish_vertex_count,
+    DISH_RINGS,
+    DISH_SEGMENTS,
+    dish_mesh,
+    dish_triangle_count,
+    dish_vertex_count,
 )
 
 
@@ -130,7 +133,7 @@ def test_dish_mesh_lies_on_the_sphere(R, a, rings, segments):
                                                                       segments=segments), 3)
     assert tri.shape == (segments * (2 * rings - 1), 3) == (
         dish_triangle_count(rings=rings, segments=segments), 3)
-    # Every vertex on |p - C0| = R, C0 = (0, 0, R) (PHYSICS.md §1); 1e-12 m: round-off of
+    # Every vertex on |p - C0| = R, C0 = (0, 0, R) (docs/physics.md §1); 1e-12 m: round-off of
     # sqrt at R <= 2.5 m.
     np.testing.assert_allclose(np.linalg.norm(v - [0, 0, R], axis=1), R, rtol=0, atol=1e-12)
     assert np.hypot(v[:, 0], v[:, 1]).max() == pytest.approx(a, rel=1e-12)  # cos, sin round-off
@@ -425,13 +428,13 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
         _, ubh_y = scalars(data, f"/{engine}/plots/ub/y")
         _, n_over_w = scalars(data, f"/{engine}/plots/N_over_W")
         if name == "free":
-            # Slides, then ends within mu R of the centre (PHYSICS.md §7: stops once
+            # Slides, then ends within mu R of the centre (docs/physics.md §7: stops once
             # |x| <= mu R).
             assert np.any(ph == Phase.SLIP)
             assert math.hypot(ubx[-1], ubh_y[-1]) <= s.mu * s.R
             if engine == "reference":
                 # ... and sticks there for good. Not asserted for MuJoCo: its soft contact
-                # creeps after the stop (PHYSICS.md §4; about 0.3 mm/s in this demo), which
+                # creeps after the stop (docs/physics.md §4; about 0.3 mm/s in this demo), which
                 # its phase reports as slip; the README says so.
                 assert ph[-1] == Phase.STICK
         elif name == "stick-slip":

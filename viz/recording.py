@@ -106,7 +106,7 @@ def dish_triangle_count(*, rings: int = DISH_RINGS, segments: int = DISH_SEGMENT
 
 def dish_mesh(R: float, plan_radius: float, *, rings: int = DISH_RINGS,
               segments: int = DISH_SEGMENTS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Triangle mesh of the spherical cap the slider moves on (PHYSICS.md §1).
+    """Triangle mesh of the spherical cap the slider moves on (docs/physics.md §1).
 
     The surface is ``z = R - sqrt(R^2 - x^2 - y^2)`` (centre of curvature ``C0 = (0, 0, R)``,
     lowest point at the origin), sampled on a polar grid: a centre vertex, then ``rings`` rings at

@@ -1,9 +1,9 @@
 """The ``fps-mj`` command line (the contract is ``docs/interface.md``).
 
-Subcommands: ``simulate``, ``compare``, ``validate``, ``paper``, ``sweep``, ``view``, ``demo``. Every
-subcommand exits 0 on success; 2 with a one-line error on stderr, naming the flag or the file,
-on bad input (an :class:`~fps_mj.core.errors.InputError` or an unreadable or unwritable file)
-or a failed run; anything else is a bug, reported with its traceback (exit 1).
+Subcommands: ``simulate``, ``compare``, ``validate``, ``paper``, ``sweep``, ``view``,
+``demo``. Every subcommand exits 0 on success; 2 with a one-line error on stderr, naming the
+flag or the file, on bad input (an :class:`~fps_mj.core.errors.InputError` or an unreadable or
+unwritable file) or a failed run; anything else is a bug, reported with its traceback (exit 1).
 """
 
 from __future__ import annotations

@@ -151,5 +151,5 @@ def message_for_cli(exc: InputError) -> str:
     return msg
 
 
-__all__ = ["add_param", "add_run_arguments", "flag_of", "message_for_cli", "parse_pairs", "run_from_args",
-           "settings_from_args"]
+__all__ = ["add_param", "add_run_arguments", "flag_of", "message_for_cli", "parse_pairs",
+           "run_from_args", "settings_from_args"]

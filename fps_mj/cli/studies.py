@@ -212,8 +212,14 @@ def _stderr_progress():
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from fps_mj.studies.sweep import (_JOURNAL, _RESULTS, SweepError, load_spec, run_sweep,
-                                      spec_from_dict)
+    from fps_mj.studies.sweep import (
+        _JOURNAL,
+        _RESULTS,
+        SweepError,
+        load_spec,
+        run_sweep,
+        spec_from_dict,
+    )
 
     overrides = _overrides_from_args(args)
 

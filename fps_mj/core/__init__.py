@@ -1,1 +1,1 @@
-"""The core of fps-mj: structures, ground motions, run specifications, results, errors. numpy only."""
+"""The core of fps-mj: structures, motions, run specifications, results, errors (numpy)."""

@@ -1,4 +1,4 @@
-"""The result schema shared by both engines, and its files (../shared/INTERFACE.md).
+"""The result schema shared by both engines, and its files (docs/interface.md).
 
 Both the MuJoCo engine and the reference solver return a :class:`SimulationResult`; the CLI
 writes it as ``timeseries.csv`` and ``summary.json``. Files are written atomically (to a temporary
@@ -43,13 +43,13 @@ class Status(enum.Enum):
     FAILED = "failed"  # diverged, warnings, NaN, or a solver failure
 
 
-#: Keys of ``summary.json["peaks"]`` (INTERFACE.md), in order.
+#: Keys of ``summary.json["peaks"]`` (docs/interface.md), in order.
 PEAK_KEYS = (
     "ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W",
     "N_max_over_W", "N_min_over_W", "uplift_s",
 )
 
-#: Columns of ``timeseries.csv``: the INTERFACE.md ones first, then extensions.
+#: Columns of ``timeseries.csv``: the docs/interface.md ones first, then extensions.
 TIMESERIES_COLUMNS = (
     "t", "ub_x", "ub_y", "ub_z", "vb_x", "vb_y", "vb_z", "N", "f_x", "f_y", "V_x", "V_y", "phase",
     # extensions
@@ -80,7 +80,7 @@ class SimulationResult:
         Base shear carried by the columns (K u + C u_dot, horizontal).
     phase : (n,) int array of :class:`Phase` codes.
     peaks : dict
-        The INTERFACE.md peaks (``PEAK_KEYS``), taken over every internal step.
+        The docs/interface.md peaks (``PEAK_KEYS``), taken over every internal step.
     energy : dict
         Final values [J] of ``input``, ``kinetic``, ``potential``, ``friction``, ``viscous``,
         ``impact`` and the ``residual`` input - (the rest), plus ``relative_residual``.
@@ -161,7 +161,7 @@ def _finite_or_none(x):
 
 
 def summary_dict(result: SimulationResult, *, record: str, components: str) -> dict:
-    """The ``summary.json`` content (INTERFACE.md keys plus ``energy`` and ``n_events``)."""
+    """The ``summary.json`` content (docs/interface.md keys plus ``energy`` and ``n_events``)."""
     return {
         "engine": result.engine,
         "case": result.case,
@@ -230,7 +230,7 @@ def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
 
 def compute_peaks(*, ub_h_norm_max: float, ubx_max: float, V_max: float, f_max: float,
                   N_max: float, N_min: float, uplift_s: float, structure) -> dict:
-    """Normalise raw peak values into the INTERFACE.md ``peaks`` dict.
+    """Normalise raw peak values into the docs/interface.md ``peaks`` dict.
 
     Inputs are in SI ([m], [N], [s]); ``structure`` is a :class:`fps_mj.core.structure.Structure`.
     """

@@ -18,6 +18,10 @@ from .structure import Structure
 
 _AXES = ("x", "y", "z")
 
+#: Default interval of the output samples [s] (5 ms: 200 samples a second, ten or more per
+#: period of the modes that matter, the paper's T0 >= 0.1 s and the 50 Hz gap contact).
+OUTPUT_DT = 0.005
+
 
 @dataclasses.dataclass(frozen=True)
 class MotionSpec:
@@ -120,7 +124,7 @@ class RunSpec:
                              "'physical' for the gap model (default IV)", sweep=False)
     settings: object = None
     ub0: float = param(0.0, "m", "initial isolator displacement x")
-    output_dt: float = param(0.005, "s", "output sample interval")
+    output_dt: float = param(OUTPUT_DT, "s", "output sample interval")
 
     def __post_init__(self) -> None:
         check_number("ub0", self.ub0, unit="m")
@@ -165,3 +169,12 @@ def _json_default(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return repr(obj)
     raise TypeError(type(obj).__name__)
+
+
+def sweepable() -> dict:
+    """Every parameter a sweep may vary, from the fields of :class:`Structure`,
+    :class:`MotionSpec` and :class:`RunSpec`: name -> :class:`~fps_mj.core.params.ParamInfo`
+    (engine settings are named ``"<engine>.<field>"`` and described by the engine's settings
+    type)."""
+    return {pi.name: pi for cls in (Structure, MotionSpec, RunSpec) for pi in describe(cls)
+            if pi.sweep}

@@ -4,7 +4,7 @@ The same :class:`Structure` feeds the MuJoCo model builder (:mod:`fps_mj.engines
 independent reference solver (:mod:`reference_solver`). Neither engine copies the other's
 constants. This module is pure Python/numpy and imports nothing of MuJoCo.
 
-Notation follows ../shared/PHYSICS.md §1 (Almazán, de la Llera & Inaudi 1998, Fig. 2a):
+Notation follows docs/physics.md §1 (Almazán, de la Llera & Inaudi 1998, Fig. 2a):
 
 - superstructure mass ``m_s``, base mass ``m_b = alpha * m_s``, weight ``W = (m_s + m_b) g``;
 - column stiffness ``k = m_s w0**2`` with ``w0 = 2 pi / T0``, damping ``c = 2 xi w0 m_s``,
@@ -24,7 +24,7 @@ import math
 from .errors import InputError
 from .params import check_number, describe, param
 
-#: Standard gravity [m/s^2]. Records in g are converted with this value (PHYSICS.md: g = 9.81).
+#: Standard gravity [m/s^2]. Records in g are converted with this value (docs/physics.md: g = 9.81).
 G = 9.81
 
 #: Default static deflection of the gap element under W [m]: ``kv = W / GAP_STATIC_DEFLECTION``.
@@ -137,7 +137,7 @@ class Structure:
         return ", ".join(f"{p.symbol} = {_fmt(getattr(self, p.name), p)}"
                          for p in describe(type(self)) if getattr(self, p.name) is not None)
 
-    # --- derived quantities (PHYSICS.md §1) -------------------------------------------------
+    # --- derived quantities (docs/physics.md §1) -------------------------------------------------
     @property
     def rigid(self) -> bool:
         """True for the rigid superstructure (T0 = 0)."""
@@ -190,7 +190,7 @@ class Structure:
 
     @property
     def gap_damping_ratio(self) -> float:
-        """Damping ratio zeta of the gap element that gives restitution e (PHYSICS.md §3).
+        """Damping ratio zeta of the gap element that gives restitution e (docs/physics.md §3).
 
         ``e = exp(-zeta pi / sqrt(1 - zeta^2))`` inverted: ``zeta = -ln e / sqrt(pi^2 + ln^2 e)``.
         """

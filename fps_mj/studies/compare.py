@@ -1,6 +1,6 @@
 """MuJoCo against the reference solver: metrics, ``compare.json`` and the report.
 
-``fps-mj compare --against IV|physical`` runs both engines on one scenario (INTERFACE.md) and
+``fps-mj compare --against IV|physical`` runs both engines on one scenario (docs/interface.md) and
 writes ``mujoco/``, ``reference/``, ``compare.json`` and ``report.md`` with PNG figures:
 
 - time histories of ub, V and N (like the paper's Fig. 7);

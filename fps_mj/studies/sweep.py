@@ -1,6 +1,6 @@
 """Parameter sweeps: many records x periods x parameters, in parallel, resumable (``fps-mj sweep``).
 
-A sweep is declared in a TOML file (../shared/INTERFACE.md, ``fps-mj sweep``) or with flags::
+A sweep is declared in a TOML file (docs/interface.md, ``fps-mj sweep``) or with flags::
 
     records    = ["corralitos", "elcentro", "pacoima"]   # names, files or folders
     components = ["xyz"]                                 # one entry per variant
@@ -50,7 +50,7 @@ from fps_mj import engines as _engines
 from fps_mj.core.errors import InputError
 from fps_mj.core.params import describe
 from fps_mj.core.results import PEAK_KEYS, Status, atomic_write_text
-from fps_mj.core.runspec import MotionSpec, RunSpec, key_of
+from fps_mj.core.runspec import MotionSpec, RunSpec, key_of, sweepable
 from fps_mj.core.structure import Structure
 
 __all__ = [
@@ -74,8 +74,7 @@ _CORE_DEFAULTS = {"components": [MotionSpec().components],
 
 #: Every other parameter a run takes (the ``simulate`` options), generated from the fields of
 #: Structure, MotionSpec and RunSpec: name -> ParamInfo (default, unit, help).
-PARAM_INFO = {pi.name: pi for cls in (Structure, MotionSpec, RunSpec) for pi in describe(cls)
-              if pi.sweep and pi.name not in _CORE}
+PARAM_INFO = {n: pi for n, pi in sweepable().items() if n not in _CORE}
 #: name -> (default, "[unit] help"); ``kv = None`` means the Structure's default (W / 0.1 mm),
 #: ``duration = None`` the record's.
 PARAMS = {n: (pi.default, f"[{pi.unit}] {pi.doc}" if pi.unit else pi.doc)
@@ -479,7 +478,7 @@ def expand_runs(spec: SweepSpec) -> list[dict]:
 
 
 def results_columns(spec: SweepSpec) -> list[str]:
-    """Columns of results.csv: INTERFACE.md's, the other parameters named in the spec, then
+    """Columns of results.csv: docs/interface.md's, the other parameters named in the spec, then
     ``cpu_s`` (CPU time of the run's thread [s]; below wall_s when the cores are shared) and
     ``key``."""
     return [*CORE_COLUMNS, *(n for n in PARAMS if n in spec.params),

@@ -23,15 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
+from fps_mj.core.runspec import sweepable
+
 __all__ = ["make_plots"]
 
-#: Columns that identify a variant (besides record, T0, engine and case).
-_VARIANT_KEYS = ("components", "alpha", "beta", "xi", "mu", "R", "e", "kv", "m_s", "scale",
-                 "duration", "ub0", "output_dt", "pulse_axis", "pulse_amp", "pulse_period")
-
-_UNITS = {"T0": "s", "alpha": "-", "beta": "-", "xi": "-", "mu": "-", "R": "m", "e": "-",
-          "kv": "N/m", "m_s": "kg", "scale": "-", "duration": "s", "ub0": "m",
-          "output_dt": "s", "pulse_amp": "g", "pulse_period": "s"}
+#: Columns that identify a variant (besides record, T0, engine and case): the sweep's
+#: parameters, from the fields that describe them.
+_INFO = sweepable()
+_VARIANT_KEYS = ("components", *(k for k in _INFO if k != "T0"))
 
 _DEFORMATION = ("ub_max_m", "isolator deformation max |u_b|")
 _SHEAR = ("V_max_over_msg", "base shear max |V| / (m_s g)")
@@ -63,6 +62,11 @@ def _label(variant: dict) -> str:
             continue
         elif k == "case":
             parts.append("MuJoCo" if v == "mujoco" else f"case {v}")
+        elif k in _INFO:
+            pi = _INFO[k]
+            unit = f" {pi.unit}" if pi.unit not in ("", "-") else ""
+            parts.append(f"{pi.symbol} = {v:g}{unit}" if isinstance(v, float)
+                         else f"{pi.symbol} = {v}{unit}")
         else:
             parts.append(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}")
     return ", ".join(parts)
@@ -166,7 +170,10 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
     plt = _pyplot()
     out = Path(out_dir)
     made: list[Path] = []
-    base_vary = _varying(ok, _VARIANT_KEYS)
+    # engine settings ("mujoco.timestep", ...) separate curves but not the matching of a run
+    # with its reference (a reference row has no MuJoCo settings)
+    settings_keys = sorted({k for r in ok for k in r if "." in k})
+    base_vary = _varying(ok, (*_VARIANT_KEYS, *settings_keys))
     match = ("record", "T0", *_VARIANT_KEYS)
 
     # spectra: every engine/case
@@ -197,7 +204,7 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
     def case_error_plot(num_cases, name, title):
         sel = [r for r in ok if (r["engine"] == "reference" and r["case"] in (*num_cases, "IV"))
                or (r["engine"] == "mujoco" and "mujoco" in num_cases)]
-        vary_c = ["case", *_varying(sel, _VARIANT_KEYS)]
+        vary_c = ["case", *_varying(sel, (*_VARIANT_KEYS, *settings_keys))]
         fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
         n = 0
         for ax, (key, text) in zip(axes, (_DEFORMATION, _SHEAR)):

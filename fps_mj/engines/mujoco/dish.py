@@ -11,8 +11,8 @@ pieces. Two builds are offered:
 
 Frame: z up, the dish's lowest surface point at ``(0, 0, -offset)`` and its centre of curvature at
 ``C0 = (0, 0, R_pivot)``, so that a slider whose pivot sits ``offset`` above its face has its
-pivot on the sphere of radius ``R_pivot`` about C0 through the origin (PHYSICS.md §1, the paper's
-R0). The dish surface radius is ``R_pivot + offset``.
+pivot on the sphere of radius ``R_pivot`` about C0 through the origin (docs/physics.md §1,
+the paper's R0). The dish surface radius is ``R_pivot + offset``.
 
 Pure geometry and MjSpec edits; no simulation here.
 """

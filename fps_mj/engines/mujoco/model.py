@@ -19,7 +19,7 @@ The dish (:mod:`fps_mj.engines.mujoco.dish`, ``MujocoSettings.dish``):
   springs add: N rings (docs/fidelity.md measures it).
 - ``"hfield"``: a height field of the cap (the same two effects, on a square grid).
 
-Model (PHYSICS.md §1, the paper's Fig. 2a), z up, ground frame:
+Model (docs/physics.md §1, the paper's Fig. 2a), z up, ground frame:
 
 - ``base`` body, mass ``m_b``: three slide joints ``base_x, base_y, base_z`` (translation only:
   the base can lift off; it cannot rotate, as in the paper's model). Its origin is the slider's
@@ -47,7 +47,7 @@ The contact force on a body of effective mass ``m`` (the inverse of the row's di
     f = m (a1 - a0) = -m k_s r - m b_s v - d m a0.
 
 Choosing ``k_s = (1 - d) k_v / m`` and ``b_s = (1 - d) c_v / m`` gives the exact physical gap
-element of PHYSICS.md §3 with its mass multiplied by ``1 / (1 - d)``:
+element of docs/physics.md §3 with its mass multiplied by ``1 / (1 - d)``:
 
     (m / (1 - d)) r'' = m a0 / (1 - d) ... i.e.  m r'' = (1 - d) (m a0 - k_v r - c_v v),
 

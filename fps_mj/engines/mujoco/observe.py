@@ -14,7 +14,6 @@ from fps_mj.core.structure import G, Structure
 from .settings import MujocoSettings
 
 
-
 class ModelIndex:
     """Addresses in qpos/qvel/sensordata, looked up by name."""
 
@@ -287,10 +286,11 @@ class Accumulator:
             f_mu=cat["F_t"], f_pend=-cat["F_n"][:, :2], V=cat["V"], phase=cat["phase"],
             peaks=peaks, energy=self._energy(), status=status, message=message,
             engine="mujoco", case="mujoco", params=params,
-            warnings=[] if status is Status.SUCCESS else [message], wall_s=wall_s, events=self.events)
+            warnings=[] if status is Status.SUCCESS else [message], wall_s=wall_s,
+            events=self.events)
 
     def _energy(self) -> dict:
-        """Energy balance [J] (PHYSICS.md §7): input = kinetic + potential + friction + viscous
+        """Energy balance [J] (docs/physics.md §7): input = kinetic + potential + friction + viscous
         + impact + residual. ``impact`` is the energy the contact's normal damping took: the
         work of the normal forces not stored in the contact spring. The potential is taken
         relative to the initial state."""

@@ -116,20 +116,21 @@ class BearingProbe:
             raise RuntimeError(msg)
 
 
-def measure_creep(settings: MujocoSettings | None = None, *, mu: float = 0.07,
+def measure_creep(settings: MujocoSettings | None = None, *, mu: float | None = None,
                   duration: float = 2.0) -> float:
     """Slip speed [m/s] of a rigid structure held by friction under a lateral demand of
-    0.5 mu W (ramped in over 0.2 s), fitted over the second half of ``duration`` [s].
+    0.5 mu W (ramped in over 0.2 s), fitted over the second half of ``duration`` [s]; ``mu``
+    [-] defaults to the Structure's.
 
     A stuck Coulomb contact does not move; MuJoCo's soft friction creeps at about
     ``F_t / (impratio c_v)``. NaN if the run fails.
     """
     settings = settings or MujocoSettings()
-    s = Structure(T0=0.0, mu=mu)
+    s = Structure(T0=0.0, mu=Structure().mu if mu is None else mu)
     dt = 0.005
     t = np.arange(int(duration / dt) + 1) * dt
     a = np.zeros((t.size, 3))
-    a[:, 0] = 0.5 * mu * G * np.minimum(t / 0.2, 1.0)
+    a[:, 0] = 0.5 * s.mu * G * np.minimum(t / 0.2, 1.0)
     out_dt = settings.timestep * math.ceil(0.005 / settings.timestep - 1e-9)
     r = simulate(s, GroundMotion(dt=dt, accel=a, event="creep", station="synthetic"),
                  settings=settings, output_dt=out_dt)

@@ -10,12 +10,15 @@ import mujoco
 import numpy as np
 
 from fps_mj.core.results import SimulationResult, Status
+from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import ParameterError, Structure
 
-from .model import contact_slots, compile_model
+from .model import compile_model, contact_slots
 from .observe import Accumulator, ModelIndex
-from .settings import MujocoSettings, capacity as dish_capacity, contact_parameters
-from .stepping import place_dish, RolloutStepper, TangentStepper, warning_message
+from .settings import MujocoSettings, contact_parameters
+from .settings import capacity as dish_capacity
+from .stepping import RolloutStepper, TangentStepper, place_dish, warning_message
+
 
 def place_at_rest(m: mujoco.MjModel, d: mujoco.MjData, structure: Structure,
                    idx: ModelIndex, ub0: float) -> None:
@@ -78,7 +81,7 @@ def slider_gap(m_gap: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex) -> floa
     return float(min(dists))
 
 
-def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float = 0.005,
+def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float = OUTPUT_DT,
              settings: MujocoSettings | None = None) -> SimulationResult:
     """Simulate ``structure`` on its FPS bearing under ``motion`` with MuJoCo.
 
