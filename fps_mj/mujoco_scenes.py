@@ -1,0 +1,175 @@
+"""Stand-alone MuJoCo scenes that move in the stock viewer, generated from the engine's model.
+
+The default model (``mjcf/fps_single_storey/fps_single_storey.xml``) represents the dish by its
+tangent plane, which :func:`fps_mj.mujoco_engine.simulate` moves before every step: in a bare
+viewer nothing moves it. The faceted scene written here needs no driver: the dish is real,
+fixed collision geometry (one thin convex prism per facet, ``MujocoSettings(dish="facets")``),
+and plain gravity makes the pendulum swing. It is for looking and teaching; its accuracy is the
+faceted dish's in ``docs/fidelity.md``, not the default model's.
+
+Files (``facets_scene_files``):
+
+- ``fps_single_storey_facets.xml``: ``build_spec(SCENE_STRUCTURE, SCENE_SETTINGS)`` (the same
+  bodies, joints, contact classes and solref/solimp mapping as the engine) plus a visual
+  building on the base and the keyframes of :data:`KEYFRAMES`;
+- ``scene_facets.xml``: includes it and adds floor, light and a checker texture (Menagerie
+  style, as ``scene.xml``).
+
+The keyframes are the engine's own initial states (``fps_mj.mujoco_engine._initial_state``):
+the slider on the dish, pressed in by the static deflection ``W n_z / k_v`` along the radius,
+computed on the model parsed back from the written XML (whose numbers have 6 significant
+digits), so that they are consistent with the file that ships.
+
+Regenerate with ``python -m fps_mj.mujoco_scenes mjcf/fps_single_storey``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from . import mujoco_engine as me
+from .scenario import Structure
+
+__all__ = ["FACETS_MODEL", "FACETS_SCENE", "KEYFRAMES", "SCENE_SETTINGS", "SCENE_STRUCTURE",
+           "facets_scene_files", "write_facets_scene"]
+
+#: File names of the faceted model and its scene.
+FACETS_MODEL = "fps_single_storey_facets.xml"
+FACETS_SCENE = "scene_facets.xml"
+
+#: The structure of the scene: the fidelity set's free-vibration scenario (rigid
+#: superstructure, R = 1 m, mu = 0.03), so that the faceted dish's measured errors on exactly
+#: this case apply (docs/fidelity.md). With the paper's mu = 0.07 a release at 0.2 m loses
+#: 2 mu R = 0.14 m of amplitude per half swing and sticks after the first one.
+SCENE_STRUCTURE = Structure(T0=0.0, mu=0.03, R=1.0)
+
+#: The engine's faceted dish at its default resolution (facet side 0.04 R, plan radius 0.5 R).
+SCENE_SETTINGS = me.MujocoSettings(dish="facets")
+
+#: Keyframes: (name, initial isolator displacement along x [m], initial velocity along y [m/s]).
+#: Each starts in vertical static equilibrium on the dish; the second swings along x, the third
+#: also moves across and traces a decaying orbit.
+KEYFRAMES = (
+    ("rest", 0.0, 0.0),
+    ("released at 0.2 m", 0.2, 0.0),
+    ("released at 0.2 m with 0.3 m/s across", 0.2, 0.3),
+)
+
+
+def _add_building(spec: mujoco.MjSpec, structure: Structure) -> None:
+    """A massless, non-colliding building on the base, for the eye only (rigid structure:
+    the engine's model carries the whole mass in the slider)."""
+    base = spec.body("base")
+    R = structure.R
+    for name, gtype, size, extra in (
+        ("column", mujoco.mjtGeom.mjGEOM_CAPSULE, [0.02 * R, 0.0, 0.0],
+         {"fromto": [0.0, 0.0, 0.2, 0.0, 0.0, 0.6 * R], "rgba": [0.5, 0.5, 0.5, 0.5]}),
+        ("superstructure", mujoco.mjtGeom.mjGEOM_BOX, [0.3 * R, 0.3 * R, 0.05 * R],
+         {"pos": [0.0, 0.0, 0.6 * R], "rgba": [0.3, 0.5, 0.8, 1.0]}),
+    ):
+        if spec.geom(name) is not None:
+            continue
+        g = base.add_geom(default=spec.find_default("visual"))
+        g.name = name
+        g.type = gtype
+        g.size = size
+        g.mass = 0.0
+        for k, v in extra.items():
+            setattr(g, k, v)
+
+
+def _keyframe_states(xml: str, structure: Structure) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(name, qpos, qvel) of each keyframe, computed on the model compiled from ``xml``."""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, structure.rigid)
+    out = []
+    for name, ub0, vy in KEYFRAMES:
+        me._initial_state(m, d, structure, idx, ub0)
+        qvel = np.zeros(m.nv)
+        qvel[idx.base_v[1]] = vy  # a rigid structure: the whole mass moves with the base
+        out.append((name, d.qpos.copy(), qvel))
+    return out
+
+
+def _scene_xml(model_file: str, structure: Structure) -> str:
+    """The scene: floor, light, texture, and an include of ``model_file``.
+
+    The viewer's contact markers are sized for the slider (MuJoCo scales them by the model's
+    mean body size, about 1 m here), and a contact force of W draws as an arrow of 0.5 m
+    (MuJoCo's default, 5 mm/N, would draw it kilometres long).
+    """
+    scene = mujoco.MjSpec()
+    scene.modelname = "fps_single_storey_facets scene"
+    scene.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    scene.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    scene.visual.scale.contactwidth = 0.05  # [-] of the mean size
+    scene.visual.scale.contactheight = 0.01
+    scene.visual.scale.forcewidth = 0.02
+    scene.visual.map.force = 0.5 / structure.W  # [m/N]
+    tex = scene.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
+                            rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3])
+    mat = scene.add_material(name="grid", texrepeat=[5, 5], reflectance=0.2)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    scene.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
+    scene.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                             pos=[0, 0, -0.25], material="grid", contype=0, conaffinity=0)
+    xml = scene.to_xml()
+    # an <include> is not an MjSpec element (as in fps_mj.mujoco_engine.write_mjcf)
+    return xml.replace("<worldbody>", f'<include file="{model_file}"/>\n\n  <worldbody>', 1)
+
+
+def facets_scene_files(structure: Structure = SCENE_STRUCTURE,
+                       settings: me.MujocoSettings = SCENE_SETTINGS) -> dict[str, str]:
+    """The faceted scene's files, ``{file name: XML text}``.
+
+    Parameters
+    ----------
+    structure : Structure
+        Default :data:`SCENE_STRUCTURE`; must be rigid (``T0 = 0``: the keyframes give the base
+        alone its velocity).
+    settings : MujocoSettings
+        Default :data:`SCENE_SETTINGS`; must be a fixed dish (``"facets"`` or ``"hfield"``):
+        the tangent plane needs the engine's stepping loop.
+
+    Returns
+    -------
+    dict
+        ``{FACETS_MODEL: model XML, FACETS_SCENE: scene XML}``.
+    """
+    if not structure.rigid:
+        raise ValueError(f"structure must be rigid (T0 = 0), got T0 = {structure.T0!r}")
+    if settings.dish not in ("facets", "hfield"):
+        raise ValueError(f"settings.dish must be a fixed dish ('facets' or 'hfield'), "
+                         f"got {settings.dish!r}")
+    spec = me.build_spec(structure, settings)
+    spec.modelname = "fps_single_storey_facets"
+    _add_building(spec, structure)
+    # keyframes from the model as written (6 significant digits), then written into it
+    spec = mujoco.MjSpec.from_string(spec.to_xml())
+    for name, qpos, qvel in _keyframe_states(spec.to_xml(), structure):
+        spec.add_key(name=name, time=0.0, qpos=qpos.tolist(), qvel=qvel.tolist())
+    return {FACETS_MODEL: spec.to_xml(), FACETS_SCENE: _scene_xml(FACETS_MODEL, structure)}
+
+
+def write_facets_scene(folder, **kwargs) -> list[Path]:
+    """Write :func:`facets_scene_files` into ``folder``; returns the paths written."""
+    from .results import atomic_write_text
+
+    folder = Path(folder)
+    paths = []
+    for name, text in facets_scene_files(**kwargs).items():
+        atomic_write_text(folder / name, text)
+        paths.append(folder / name)
+    return paths
+
+
+if __name__ == "__main__":
+    import sys
+
+    for p in write_facets_scene(sys.argv[1] if len(sys.argv) > 1 else "mjcf/fps_single_storey"):
+        print(p)
