@@ -1,13 +1,17 @@
 """Geometry of the FPS dish and sliders, added to an :class:`mujoco.MjSpec`.
 
 MuJoCo collides a mesh as its convex hull, so the concave spherical dish is built from convex
-pieces. Two builds are offered:
+pieces, or represented otherwise. The builds offered:
 
-- ``"facets"`` (default): the spherical cap is tessellated into equilateral triangles (in plan)
+- ``"tangent"`` (the engine's default): the exact sphere as its tangent plane at the slider, on
+  a mocap body the engine moves before every step (:func:`add_tangent_dish`).
+- ``"facets"``: the spherical cap is tessellated into equilateral triangles (in plan)
   whose vertices lie on the sphere; each triangle becomes one thin convex prism, extruded along
   its own outward normal (away from the slider), as one mesh geom.
 - ``"hfield"``: the same cap sampled on a square grid as a MuJoCo height field (MuJoCo splits each
   cell into two triangular prisms itself).
+- ``"sdf"``: MuJoCo's signed-distance bowl plugin (``mujoco.sdf.bowl``, a cut hollow sphere),
+  collided by MuJoCo's SDF gradient descent (:func:`add_sdf_dish`).
 
 Frame: z up, the dish's lowest surface point at ``(0, 0, -offset)`` and its centre of curvature at
 ``C0 = (0, 0, R_pivot)``, so that a slider whose pivot sits ``offset`` above its face has its
@@ -25,9 +29,13 @@ import mujoco
 import numpy as np
 
 __all__ = [
-    "cap_facets", "add_facet_dish", "add_hfield_dish", "add_tangent_dish", "lentil_vertices",
-    "prism_vertices", "tangent_pose",
+    "cap_facets", "add_facet_dish", "add_hfield_dish", "add_sdf_dish", "add_tangent_dish",
+    "lentil_vertices", "prism_vertices", "sdf_bowl_config", "tangent_pose",
 ]
+
+#: MuJoCo's SDF bowl plugin (shipped in the mujoco wheel's ``plugin`` folder, which
+#: ``import mujoco`` loads).
+SDF_BOWL_PLUGIN = "mujoco.sdf.bowl"
 
 
 def _check_positive(name: str, value: float) -> None:
@@ -184,6 +192,85 @@ def add_hfield_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radiu
     geom.type = mujoco.mjtGeom.mjGEOM_HFIELD
     geom.hfieldname = name
     geom.pos = [0.0, 0.0, z0]
+
+
+def sdf_bowl_config(*, radius: float, plan_radius: float, thickness: float) -> dict:
+    """Attributes of ``mujoco.sdf.bowl`` for a dish surface of ``radius`` cut at ``plan_radius``.
+
+    The plugin's SDF (``plugin/sdf/bowl.cc``, Inigo Quilez's cut hollow sphere) is, in the
+    geom frame with the origin at the centre of the sphere, ``| |p| - r | - t`` below the cut
+    plane ``z = h`` and the distance to the rim circle ``(sqrt(r^2 - h^2), h)`` above it: a
+    shell of mid-surface radius ``r`` and half-thickness ``t``, kept below ``z = h``. Its
+    inner (concave) surface, the one the slider touches, has radius ``r - t``; so ``r =
+    radius + t``, and ``h = -sqrt(r^2 - plan_radius^2)`` puts the rim of the mid-surface at
+    ``plan_radius``.
+
+    Parameters
+    ----------
+    radius : float
+        Radius of the dish surface (the shell's inner surface) [m].
+    plan_radius : float
+        Plan radius of the cut [m]; < radius.
+    thickness : float
+        Half-thickness ``t`` of the shell [m].
+
+    Returns
+    -------
+    dict
+        ``{"height": h, "radius": r, "thickness": t}`` [m], as the plugin's config strings.
+    """
+    for nm, v in (("radius", radius), ("plan_radius", plan_radius), ("thickness", thickness)):
+        _check_positive(nm, v)
+    if plan_radius >= radius:
+        raise ValueError(f"plan_radius must be < radius ({radius!r}), got {plan_radius!r}")
+    r = radius + thickness
+    h = -math.sqrt(r * r - plan_radius * plan_radius)
+    return {"height": repr(h), "radius": repr(r), "thickness": repr(thickness)}
+
+
+def add_sdf_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radius: float,
+                 thickness: float = 0.05, default_class: str | None = None,
+                 name: str = "dish") -> None:
+    """Add the dish as MuJoCo's SDF bowl (plugin ``mujoco.sdf.bowl``), one SDF geom.
+
+    The geom sits at the centre of curvature ``(0, 0, zc)`` with the plugin's attributes from
+    :func:`sdf_bowl_config`; a mesh asset of the same plugin instance gives MuJoCo the
+    geom's bounding box and its picture (marching cubes of the SDF). MuJoCo collides it
+    with the slider by gradient descent on a combination of the two SDFs from
+    ``opt.sdf_initpoints`` Halton points in the intersection of the two bounding boxes,
+    ``opt.sdf_iterations`` steps each: every start that ends inside both bodies gives its
+    own contact (at the mid-surface of the overlap), so a sphere on the bowl gets several
+    contacts, each at about half the penetration (``docs/fidelity.md`` measures it).
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+    radius, zc, plan_radius : float
+        See :func:`cap_facets` [m].
+    thickness : float
+        Half-thickness of the shell below the surface [m] (its bounding box, not the
+        contact, depends on it).
+    default_class : str or None
+        Default class of the geom (contact parameters live there).
+    name : str
+        Name of the geom, the mesh and the plugin instance.
+    """
+    config = sdf_bowl_config(radius=radius, plan_radius=plan_radius, thickness=thickness)
+    if SDF_BOWL_PLUGIN not in [p.plugin_name for p in spec.plugins]:
+        spec.activate_plugin(SDF_BOWL_PLUGIN)
+    plugin = spec.add_plugin(name=name, plugin_name=SDF_BOWL_PLUGIN, active=True)
+    plugin.config = config
+    mesh = spec.add_mesh()
+    mesh.name = name
+    geom = spec.worldbody.add_geom(default=_default(spec, default_class))
+    geom.name = name
+    geom.type = mujoco.mjtGeom.mjGEOM_SDF
+    geom.meshname = name
+    geom.pos = [0.0, 0.0, zc]
+    for ref in (mesh.plugin, geom.plugin):
+        ref.plugin_name = SDF_BOWL_PLUGIN
+        ref.name = name
+        ref.active = True
 
 
 def tangent_pose(pivot: np.ndarray, *, radius: float, zc: float) -> tuple[np.ndarray, np.ndarray]:

@@ -88,7 +88,7 @@ from .scenario import G, Structure
 
 __all__ = ["MujocoSettings", "build_spec", "contact_parameters", "simulate", "compile_model"]
 
-_DISHES = ("tangent", "facets", "hfield")
+_DISHES = ("tangent", "facets", "hfield", "sdf")
 _SLIDERS = ("sphere", "lentil")
 _INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
                 "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -120,9 +120,10 @@ class MujocoSettings:
     ----------
     timestep : float
         Integration step [s].
-    dish : {"tangent", "facets", "hfield"}
+    dish : {"tangent", "facets", "hfield", "sdf"}
         Dish build: the exact sphere as its tangent plane at the slider, moved before every
-        step (sphere slider only); one convex prism per triangular facet; or a height field.
+        step (sphere slider only); one convex prism per triangular facet; a height field; or
+        MuJoCo's SDF bowl plugin (``mujoco.sdf.bowl``).
         See :mod:`fps_mj.mujoco_dish` and ``docs/fidelity.md`` for how each compares.
     slider : {"sphere", "lentil"}
         Point-contact sphere, or articulated lens on a ball joint.
@@ -164,6 +165,13 @@ class MujocoSettings:
         Slip-speed threshold below which the phase is ``stick`` [m/s].
     chunk_steps : int
         Steps per rollout call (bounds memory; results do not depend on it) [-].
+    sdf_iterations : int
+        SDF dish only: gradient-descent iterations of MuJoCo's SDF collision per starting
+        point (``opt.sdf_iterations``; MuJoCo's default 10) [-].
+    sdf_initpoints : int
+        SDF dish only: starting points of the SDF collision, each of which can give one
+        contact (``opt.sdf_initpoints``; MuJoCo's default 40; at most 50, MuJoCo's
+        contacts per geom pair) [-].
     """
 
     timestep: float = 5.0e-4
@@ -184,6 +192,8 @@ class MujocoSettings:
     tolerance: float = 1e-10
     stick_speed: float = 1.0e-4
     chunk_steps: int = 5000
+    sdf_iterations: int = 10
+    sdf_initpoints: int = 40
 
     def __post_init__(self) -> None:
         _check_positive_setting("timestep", self.timestep)
@@ -217,6 +227,10 @@ class MujocoSettings:
             if not isinstance(v, int) or v < (0 if name == "noslip_iterations" else 1):
                 raise ValueError(f"{name} must be a non-negative int, got {v!r}")
         _check_positive_setting("tolerance", self.tolerance)
+        for name, top in (("sdf_iterations", 10**6), ("sdf_initpoints", 50)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or not 1 <= v <= top:
+                raise ValueError(f"{name} must be an int in [1, {top}], got {v!r}")
 
     def resolved(self, structure: Structure) -> dict:
         """The settings with the R-dependent defaults filled in, for ``params``."""
@@ -350,6 +364,10 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     elif settings.dish == "facets":
         mujoco_dish.add_facet_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
                                    default_class="dish")
+    elif settings.dish == "sdf":
+        mujoco_dish.add_sdf_dish(spec, radius=Rd, zc=R, plan_radius=plan, default_class="dish")
+        opt.sdf_iterations = settings.sdf_iterations
+        opt.sdf_initpoints = settings.sdf_initpoints
     else:
         mujoco_dish.add_hfield_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
                                     default_class="dish")
@@ -671,6 +689,10 @@ def _slider_gap(m: mujoco.MjModel, d: mujoco.MjData, idx: _Indices) -> float:
     finally:
         m.geom_margin[g] = margin
         m.pair_margin[pairs] = pair_margin
+    if not dists and m.geom_type[idx.dish_geoms[0]] == mujoco.mjtGeom.mjGEOM_SDF:
+        # MuJoCo's SDF collision reports penetrating contacts only (it ignores margins); the
+        # SDF bowl is the exact sphere, on which _initial_state's first guess lies: gap 0
+        return 0.0
     if not dists:
         raise RuntimeError("no dish geometry within 5 mm of the slider")
     return float(min(dists))

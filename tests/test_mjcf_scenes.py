@@ -153,3 +153,27 @@ def test_facets_across_keyframe_leaves_the_swing_plane():
         ys.append(d.qpos[bq[1]])
     assert max(ys) > 0.5 * 0.3 / omega
     assert _warnings(d) == {}
+
+
+# --- the SDF dish (MuJoCo's bowl plugin), the geometry the fidelity study runs ---------------
+
+def test_sdf_dish_is_the_plugin_bowl_at_the_dish_radius():
+    """``MujocoSettings(dish="sdf")`` compiles with ``mujoco.sdf.bowl``, and its inner surface
+    is the dish sphere R + r_s: a slider pressed 0.1 mm into the exact sphere touches it, one
+    held 0.1 mm off does not (MuJoCo's SDF collision reports penetrating contacts only)."""
+    s = ms.SCENE_STRUCTURE
+    st = me.MujocoSettings(dish="sdf")
+    m = me.compile_model(s, st)
+    assert m.nplugin == 1 and m.geom("dish").type == mujoco.mjtGeom.mjGEOM_SDF
+    assert (m.opt.sdf_iterations, m.opt.sdf_initpoints) == (10, 40)
+    d = mujoco.MjData(m)
+    bq, _ = _base(m)
+    c0 = np.array([0.0, 0.0, s.R])
+    for x in (0.0, 0.15, 0.3):
+        u = np.array([x, 0.0, -math.sqrt(s.R**2 - x * x)]) / s.R  # C0 -> pivot
+        for pen, touches in ((1e-4, True), (-1e-4, False)):
+            d.qpos[bq] = c0 + (s.R + pen) * u
+            mujoco.mj_forward(m, d)
+            assert (d.ncon > 0) == touches, (x, pen)
+    with pytest.raises(ValueError, match="sdf_initpoints"):
+        me.MujocoSettings(dish="sdf", sdf_initpoints=51)
