@@ -32,6 +32,7 @@ import argparse
 import dataclasses
 import datetime
 import math
+import pickle
 import platform
 import subprocess
 import sys
@@ -527,17 +528,414 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
     return "\n".join(L)
 
 
+# --- the dish-geometry study (issue 12, point 3) ----------------------------------------------
+
+#: The study's scenarios: the `fps-mj validate` suite (its 16 checks) and the free vibration. The
+#: full set's Corralitos x/xy and T0 0.3/1.0 s runs are left out to fit the CPU budget (the finest
+#: facets take about 40 s per Corralitos run).
+STUDY_CASES = ("free vibration", "impulse, T0 0.5 s", "impulse, rigid", BENCH_CASE,
+               "uplift pulse, rigid", "uplift pulse, T0 0.5 s")
+#: Marks of the study's section in docs/fidelity.md (the table run keeps it, --study replaces it).
+STUDY_BEGIN = "<!-- dish-geometry study: written by benchmarks/fidelity_table.py --study -->"
+STUDY_END = "<!-- end of the dish-geometry study -->"
+#: Metrics of the study's table and figure, with their validate tolerances (fractions).
+STUDY_METRICS = (("ub_peak", "|ub| peak", 0.02), ("V_peak", "V peak", 0.03),
+                 ("N_max", "N max", 0.03), ("ub_nrmse", "NRMSE of ub", 0.05),
+                 ("uplift_time", "uplift time", 0.10), ("impact_N", "impact N", 0.15))
+
+
+def study_cases() -> list[Case]:
+    """The study's scenario subset of :func:`cases`, in the order of ``STUDY_CASES``."""
+    by_name = {c.name: c for c in cases(False)}
+    return [by_name[n] for n in STUDY_CASES]
+
+
+def study_settings() -> list[tuple[str, str, float, me.MujocoSettings]]:
+    """(representation, label, resolution, settings) of each dish the study runs.
+
+    Resolution: the facet side or grid spacing h [m] (R = 1 m in every scenario, so h/R is the
+    same number); for the SDF bowl the number of starting points (or iterations); NaN for the
+    exact tangent plane. Everything else is the default (sphere slider r_s 0.2 m, 0.5 ms).
+    """
+    S = me.MujocoSettings
+    out = [("tangent", "tangent plane (exact sphere at the slider; default)", math.nan, S())]
+    for h in (0.08, 0.04, 0.02, 0.01):
+        out.append(("facets", f"facets h {h:g} R", h, S(dish="facets", facet_size=h)))
+    for h in (0.08, 0.04, 0.02, 0.014, 0.01):
+        out.append(("hfield", f"hfield h {h:g} m", h, S(dish="hfield", facet_size=h)))
+    for ip in (5, 10, 20, 40):
+        out.append(("sdf points", f"SDF bowl, {ip} initial points, 10 iterations", ip,
+                    S(dish="sdf", sdf_initpoints=ip, sdf_iterations=10)))
+    for it in (3, 30):
+        out.append(("sdf iterations", f"SDF bowl, 40 initial points, {it} iterations", it,
+                    S(dish="sdf", sdf_initpoints=40, sdf_iterations=it)))
+    return out
+
+
+def measure_static_deflection(settings: me.MujocoSettings, T: float = 1.5) -> float:
+    """Settled sinking of a rigid structure's pivot below first touch, over W / k_v [-].
+
+    Released at rest at first touch (the engine's initial state at the bottom, lifted by
+    W / k_v), it settles under gravity for ``T`` (decay time of the e = 0.9 contact 0.1 s).
+    1 is a single contact of stiffness k_v; n springs in parallel give 1/n.
+    """
+    s = Structure(T0=0.0)
+    m = me.compile_model(s, settings)
+    d = mujoco.MjData(m)
+    idx = me._Indices(m, True)
+    me._initial_state(m, d, s, idx, 0.0)
+    iz = idx.base_q[2]
+    z_touch = float(d.qpos[iz]) + s.W / s.kv_eff
+    mujoco.mj_resetData(m, d)
+    d.qpos[iz] = z_touch
+    mujoco.mj_step(m, d, int(round(T / m.opt.timestep)))
+    if sum(w.number for w in d.warning) or not np.isfinite(d.qpos).all():
+        return math.nan
+    return float((z_touch - d.qpos[iz]) / (s.W / s.kv_eff))
+
+
+def run_study(case_list, refs, *, cache: dict, cache_path, engine: str) -> list[dict]:
+    """Run every setting of :func:`study_settings` on ``case_list`` (cached per setting)."""
+    out = []
+    for rep, label, res_value, st in study_settings():
+        key = (engine, "study", label, repr(st))
+        t0 = time.perf_counter()
+        if key in cache and engine != "unknown":
+            res = cache[key]
+        else:
+            res = run_setting(st, case_list, refs)
+            res["static"] = measure_static_deflection(st)
+            cache[key] = res
+            if cache_path:
+                Path(cache_path).write_bytes(pickle.dumps(cache))
+        sm = summarise(res)
+        out.append({"rep": rep, "label": label, "res": res_value, "settings": st, "sm": sm,
+                    "raw": res})
+        print(f"{label}: ok {sm['ok']}, worst/tol {sm['ratio']:.2f}, {sm['n_pass']}/"
+              f"{sm['n_checks']}, corralitos {_bench_wall(res):.1f} s, "
+              f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    return out
+
+
+def _bench_wall(res: dict) -> float:
+    """Wall time of the Corralitos xyz run [s] (best of two when it succeeded)."""
+    return next((r["wall_s"] for r in res["rows"] if r["case"] == BENCH_CASE), math.nan)
+
+
+def _metric_worst(raw: dict, metric: str) -> float | None:
+    """Worst |error| of ``metric`` over the set, or None unless every scenario that carries
+    it (the case IV ones for |ub|, V, N and NRMSE; the gap-model ones for uplift time and
+    impact N) succeeded."""
+    rows = [r for r in raw["rows"] if (r["against"] == "IV") == (metric in TOL_IV)]
+    if not rows or not all(r["ok"] for r in rows):
+        return None
+    return max(abs(r["errors"][metric]) for r in rows)
+
+
+def _rate(rows: list[dict], metric: str) -> float:
+    """Least-squares slope of log(worst |error|) against log(resolution) [-], over the
+    settings whose every run of that metric succeeded."""
+    pts = [(r["res"], _metric_worst(r["raw"], metric)) for r in rows]
+    pts = [p for p in pts if p[1] is not None and p[1] > 0]
+    if len(pts) < 2:
+        return math.nan
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def study_figure(study: list[dict], path) -> None:
+    """Worst error over the study's set against Corralitos wall time, log-log (one panel per
+    metric; the validate tolerance as a dashed line)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    styles = {"facets": ("C0", "o", "facets (h/R)"), "hfield": ("C1", "s", "height field (h, m)"),
+              "sdf points": ("C2", "^", "SDF bowl, initial points (10 iter.)"),
+              "sdf iterations": ("C3", "v", "SDF bowl, iterations (40 points)")}
+    fig, axes = plt.subplots(2, 3, figsize=(13, 8.5), layout="constrained")
+    floor_pct = 1e-3  # errors below this [%] are drawn at it
+    for ax, (key, name, tol) in zip(axes.ravel(), STUDY_METRICS):
+        for rep, (color, marker, lab) in styles.items():
+            rows = [r for r in study if r["rep"] == rep]
+            if rep == "sdf iterations":  # the 40-point, 10-iteration run is on both lines
+                rows = sorted(rows + [r for r in study if r["rep"] == "sdf points"
+                                      and r["res"] == 40], key=lambda r: r["res"])
+            rows = [r for r in rows if _metric_worst(r["raw"], key) is not None]
+            if not rows:
+                continue
+            x = [_bench_wall(r["raw"]) for r in rows]
+            y = [max(100 * _metric_worst(r["raw"], key), floor_pct) for r in rows]
+            ax.plot(x, y, color=color, marker=marker, label=lab)
+            for xi, yi, r in zip(x, y, rows):
+                ax.annotate(f"{r['res']:g}", (xi, yi), textcoords="offset points",
+                            xytext=(4, 4), fontsize=7, color=color)
+        t = [r for r in study if r["rep"] == "tangent"][0]
+        ax.plot([_bench_wall(t["raw"])], [max(100 * _metric_worst(t["raw"], key), floor_pct)],
+                marker="*", markersize=14, color="k", linestyle="none",
+                label="tangent plane (exact)")
+        ax.axhline(100 * tol, color="0.4", linestyle="--", linewidth=1,
+                   label="fps-mj validate tolerance")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(f"worst {name} error over the set")
+        ax.set_xlabel("wall time of Corralitos xyz, 40 s of record [s]")
+        ax.set_ylabel("worst |error| [%]")
+        ax.grid(True, which="both", alpha=0.3)
+    handles, labels = axes.ravel()[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=6, fontsize=9)
+    fig.suptitle("MuJoCo dish geometries against the reference solver: worst error over the "
+                 "study's set against cost\n(point labels: facet side h/R, grid spacing h [m], "
+                 "SDF initial points or iterations; a setting is drawn in a panel only if every "
+                 "run of that metric succeeded)", fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def study_markdown(study: list[dict], case_list, *, floor: dict, total_s: float,
+                   figure: str) -> str:
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    L = [STUDY_BEGIN, "",
+         "## Dish geometry: how each real geometry converges to the exact dish (issue 12)", "",
+         f"Generated by `benchmarks/fidelity_table.py --study` on {now}, commit {_commit()} "
+         f"(engine last changed in {_engine_commit()}). Machine: {_machine()}; the timings "
+         f"are noisy. The study's runs: {total_s:.0f} s.", "",
+         "Scenarios (a reduced set, to fit the CPU budget): "
+         + "; ".join(c.name for c in case_list) + " — the `fps-mj validate` suite and the "
+         "free vibration; the full table's Corralitos x/xy and T0 0.3/1.0 s runs are left out. "
+         "Every setting is the default but for the dish (sphere slider r_s 0.2 m, 0.5 ms, "
+         "Euler, derived solref/solimp). Errors as in the table above, the worst over the set. "
+         "*static*: the settled sinking of a rigid structure under W over W/k_v (1 for one "
+         "contact of stiffness k_v); *e*: restitution of a 0.3 m/s drop (target 0.9); *c/step*: "
+         "mean slider contacts per step on Corralitos xyz; *Corralitos wall*: that run's wall "
+         "time, best of two, model compiled beforehand (40 s of record); *set wall*: the MuJoCo "
+         "time of the whole set.", "",
+         "| representation | resolution | ok | max \\|ub\\| err % | max V err % | max N err % "
+         "| max NRMSE ub % | max uplift t err % | max impact N err % | worst/tol | checks "
+         "passed | static / (W/k_v) | e | c/step | Corralitos wall s | set wall s |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in study:
+        sm, raw = r["sm"], r["raw"]
+        w = sm["worst"]
+        L.append(
+            f"| {r['rep']} | {r['label']} | {'yes' if sm['ok'] else 'FAILED'} | "
+            + " | ".join(_pct(w.get(k)) for k, _n, _t in STUDY_METRICS)
+            + f" | {sm['ratio']:.2f} | {sm['n_pass']}/{sm['n_checks']} | "
+            f"{raw.get('static', math.nan):.3f} | {raw['restitution']:.3f} | "
+            f"{sm['contacts']:.2f} | {_bench_wall(raw):.1f} | {sm['wall']:.1f} |"
+            .replace("| nan |", "| — |").replace("| inf |", "| — |"))
+    if floor:
+        w = {}
+        for e in floor.values():
+            for k, v in (e or {}).items():
+                w[k] = max(w.get(k, 0.0), abs(v))
+        L.append("| for scale | reference gap model (k_v, e) against case IV | — | "
+                 + " | ".join(_pct(w.get(k)) for k, _n, _t in STUDY_METRICS[:4])
+                 + " | — | — | — | — | — | — | — | — | — |")
+    failed = [(r["label"], r["sm"]["failed"]) for r in study if r["sm"]["failed"]]
+    if failed:
+        L += ["", "Failed runs:", ""]
+        for label, msgs in failed:
+            for msg in msgs:
+                L.append(f"- {label} — {msg}")
+    L += ["", f"![error against wall time]({figure})", "",
+          "Measured rates: least-squares slope p of log worst error against log resolution, "
+          "over the settings whose every run of that metric succeeded (a slope is only a "
+          "summary where the errors are not monotonic; the table has the numbers):", ""]
+    for rep, what in (("facets", "facet side h"), ("hfield", "grid spacing h"),
+                      ("sdf points", "initial points")):
+        rows = [r for r in study if r["rep"] == rep]
+        rates = ", ".join(f"{n} {_rate(rows, k):+.2f}" for k, n, _t in STUDY_METRICS
+                          if math.isfinite(_rate(rows, k)))
+        L.append(f"- {rep} (error ∝ {what}^p): {rates or 'fewer than two successful settings'}")
+    L += ["", "STUDY_TEXT", "", STUDY_END, ""]
+    L = [x for x in L if x is not None]
+    return "\n".join(L)
+
+
+def _splice_study(old: str, block: str) -> str:
+    """``old`` with its study section replaced by ``block`` (appended if it has none)."""
+    if STUDY_BEGIN in old and STUDY_END in old:
+        i, j = old.index(STUDY_BEGIN), old.index(STUDY_END) + len(STUDY_END)
+        return old[:i] + block.rstrip("\n") + old[j:]
+    return old.rstrip("\n") + "\n\n" + block
+
+
+def study_main(args) -> int:
+    cache = {}
+    if args.cache and Path(args.cache).exists():
+        cache = pickle.loads(Path(args.cache).read_bytes())
+    engine = _engine_commit()
+    case_list = study_cases()
+    refs, floor = {}, {}
+    for c in case_list:
+        refs[c.name] = reference_solver.simulate(c.structure, c.motion, case=c.against,
+                                                 ub0=c.ub0, output_dt=0.005)
+        if not refs[c.name].success:
+            print(f"reference failed on {c.name}: {refs[c.name].message}", file=sys.stderr)
+            return 2
+        if c.against == "IV":
+            g = reference_solver.simulate(c.structure, c.motion, case="physical", ub0=c.ub0,
+                                          output_dt=0.005)
+            floor[c.name] = _errors(c, g, refs[c.name]) if g.success else None
+    me.simulate(Structure(), gm.free(0.01))  # JIT of the stepping loop, outside the timings
+    study = run_study(case_list, refs, cache=cache, cache_path=args.cache, engine=engine)
+    total = sum(r["raw"].get("elapsed_s", math.nan) for r in study)
+    out = Path(args.out or "docs/fidelity.md")
+    fig = out.parent / "fidelity_convergence.png"
+    study_figure(study, fig)
+    block = study_markdown(study, case_list, floor=floor, total_s=total, figure=fig.name)
+    v_peak = max(float(np.linalg.norm(refs[c.name].vb[:, :2], axis=1).max())
+                 for c in case_list if c.against == "IV")
+    block = block.replace("STUDY_TEXT", study_text(study, v_peak=v_peak))
+    out.write_text(_splice_study(out.read_text() if out.exists() else "", block))
+    return 0
+
+
+def study_text(study: list[dict], *, v_peak: float) -> str:
+    """The explanation of the measured rates, with the numbers of this study (a reader's guide
+    to choosing a geometry). ``v_peak``: the largest isolator speed of the reference runs
+    against case IV [m/s]."""
+    from fps_mj.scenario import GAP_STATIC_DEFLECTION
+
+    by = {r["label"]: r for r in study}
+    rows = {rep: [r for r in study if r["rep"] == rep] for rep in
+            ("facets", "hfield", "sdf points", "sdf iterations")}
+    R, rs = 1.0, me.MujocoSettings().slider_radius
+    Rd = R + rs  # dish surface radius [m]
+    delta = GAP_STATIC_DEFLECTION  # W / k_v [m]
+    tol_n = TOL_IV["N_max"]
+    w_c = math.sqrt(G / delta)  # contact frequency [rad/s]
+
+    def dtheta(h):  # angle between neighbouring facet normals [rad]
+        return h / (math.sqrt(3.0) * Rd)
+
+    def kick(h):  # normal-force kick of one edge at v_peak, over W [-]
+        return v_peak * dtheta(h) * w_c / G
+
+    h_need = math.sqrt(3.0) * Rd * tol_n * math.sqrt(G * delta) / v_peak
+    d_need = (v_peak * dtheta(0.04) / tol_n) ** 2 / G
+    n_facets = math.pi * (0.5 * R) ** 2 / (math.sqrt(3.0) / 4.0 * h_need ** 2)
+    fac = rows["facets"]
+    ub_rate, nrmse_rate = _rate(fac, "ub_peak"), _rate(fac, "ub_nrmse")
+
+    def worst(label, key):
+        v = _metric_worst(by[label]["raw"], key) if label in by else None
+        return math.nan if v is None else 100 * v
+
+    def stat(label):
+        return by[label]["raw"].get("static", math.nan) if label in by else math.nan
+
+    def cps(label):
+        return by[label]["sm"]["contacts"] if label in by else math.nan
+
+    t = [r for r in study if r["rep"] == "tangent"][0]
+    vn = [100 * v for r in fac + rows["hfield"] for k in ("V_peak", "N_max")
+          if (v := _metric_worst(r["raw"], k)) is not None]
+    v_rate, n_rate = _rate(fac[:-1], "V_peak"), _rate(fac[:-1], "N_max")
+    finest = fac[-1]["label"] if fac else ""
+    fh = f"h = {fac[-1]['res']:g} R" if fac else ""
+    return f"""**Main finding.** Only the displacement errors of the facets and the height field \
+converge, roughly as h² (the facet sag); their V and N errors stay between {min(vn):.0f} % and \
+{max(vn):.0f} % at every resolution that runs, and the SDF bowl's errors do not fall with its settings. The tangent \
+plane runs Corralitos in {_bench_wall(t['raw']):.1f} s, is inside every tolerance \
+(worst/tol {t['sm']['ratio']:.2f}), and is the cheapest point in every panel.
+
+**Why the facet errors fall as they do.**
+
+- *Displacement: the sag, second order.* A flat facet of side h lies under the sphere \
+by at most the sag h²/(6 R_d): {1e3 * 0.04**2 / (6 * Rd):.2f} mm at h = 0.04 R and \
+{1e3 * 0.01**2 / (6 * Rd):.3f} mm at 0.01 R, against the static deflection of \
+{1e3 * delta:.1f} mm. R_d = R + r_s = {Rd:g} m is the dish radius. Averaged over a facet, the \
+restoring force W u/R is right to O(h²). So the |ub| and NRMSE errors fall as \
+h^{ub_rate:.1f} and h^{nrmse_rate:.1f}.
+- *Forces: the edge kick, first order.* Neighbouring facet normals differ by \
+Δθ = h/(√3 R_d), {1e3 * dtheta(0.04):.1f} mrad at h = 0.04 R. Where the slider crosses an edge \
+at speed v, its pivot path turns by Δθ, a jump v Δθ in the normal velocity. The stiff, lightly \
+damped contact (ω_c = √(k_v/m) = √(g/δ) = {w_c:.0f} rad/s, ζ = 0.034 for e = 0.9) turns the \
+jump into a normal-force oscillation ΔN/W ≈ v Δθ ω_c/g = v Δθ/√(g δ). At the set's peak \
+isolator speed v = {v_peak:.2f} m/s that is {100 * kick(0.04):.0f} % at h = 0.04 R and \
+{100 * kick(0.01):.0f} % at 0.01 R per kick. The oscillation rings down in 1/(ζ ω_c) = \
+{1 / (0.034 * w_c):.2f} s, longer than the {0.04 / v_peak:.2f} s between edges at h = 0.04 R, \
+so kicks pile up: smaller kicks come more often (1/h of them per ring-down), and with random \
+phases the sum goes as h·√(1/h) = h^0.5. From 0.08 R to 0.02 R the measured V and N errors \
+fall as h^{v_rate:.2f} and h^{n_rate:.2f}, of that order.
+- *Many facets at once.* Below that, the slider touches several facets at once (c/step \
+{cps('facets h 0.04 R'):.2f} at h = 0.04 R, {cps(finest):.2f} at {fh}). Their springs add \
+(static deflection {stat(finest):.2f} W/k_v at {fh}), which stiffens the contact, so the \
+N and V errors grow again. Impacts get stiffer too: restitution \
+{by['facets h 0.08 R']['raw']['restitution']:.2f} at 0.08 R and \
+{by[finest]['raw']['restitution']:.2f} at {fh}, the uplift time and impact N errors \
+grow as h falls, and the finest facets exceed the contact sensor's 23 slots on the uplift \
+pulses.
+
+**What it would take.** The rule ΔN/W ≈ v Δθ/√(g δ) ≤ {100 * tol_n:.0f} % (validate's N \
+tolerance) can be met in two ways:
+
+- *With the physical gap stiffness* (δ = W/k_v = {1e3 * delta:.1f} mm), the facets must be \
+h ≤ √3 R_d · 0.03 √(g δ)/v = {1e3 * h_need:.1f} mm. That is about {n_facets:.1e} facets on \
+the 0.5 R cap, some {n_facets / 17773:.0f}× the 0.01 R dish that already takes \
+{_bench_wall(by[finest]['raw']):.0f} s per Corralitos run, and it would also touch dozens of \
+facets at once.
+- *At h = 0.04 R*, the contact would need δ ≥ (v Δθ/0.03)²/g = {1e3 * d_need:.0f} mm of \
+static deflection. That is a contact {d_need / delta:.0f}× softer than the bearing's, whose \
+vertical frequency √(g/δ) = {math.sqrt(G / d_need):.0f} rad/s lies below the structure's \
+vertical mode (β ω0 = 88 rad/s): a different structure.
+
+**Height field.** MuJoCo splits each grid cell into two triangular prisms. The grid has a \
+sample at the dish's centre, where six triangles meet, and the slider at rest touches all six \
+prisms: static deflection {stat('hfield h 0.04 m'):.3f} W/k_v at every spacing, about 1/6, so the \
+contact is about six times too stiff. Its N errors ({worst('hfield h 0.08 m', 'N_max'):.0f}–\
+{worst('hfield h 0.02 m', 'N_max'):.0f} %) do not fall with h, while |ub| does. At h ≤ 0.014 m a \
+slider touches more than 23 prisms (the contact sensor's slots; MuJoCo keeps at most 50 per \
+pair) and the runs fail.
+
+**SDF bowl.** MuJoCo's SDF collision starts a gradient descent at each of `sdf_initpoints` \
+Halton points in the box where the two bounding boxes overlap. Every start that ends inside \
+both bodies is its own contact, placed on the mid-surface of the overlap, whose distance is \
+about half the penetration. Few starts miss the overlap, and the slider sinks until one lands: \
+static deflection {stat('SDF bowl, 5 initial points, 10 iterations'):.1f} W/k_v at 5 points, \
+{stat('SDF bowl, 20 initial points, 10 iterations'):.1f} at 20, \
+{stat('SDF bowl, 40 initial points, 10 iterations'):.2f} at 40 (c/step \
+{cps('SDF bowl, 40 initial points, 10 iterations'):.1f}). The box moves with the slider, so the \
+number of contacts changes from step to step, and with it the stiffness: N errors of \
+{min(worst(r['label'], 'N_max') for r in rows['sdf points']):.0f}–\
+{max(worst(r['label'], 'N_max') for r in rows['sdf points']):.0f} % at every setting. More \
+iterations do not help: 30 iterations give the same statics and restitution as 10, and 3 are \
+worse (static deflection {stat('SDF bowl, 40 initial points, 3 iterations'):.1f} W/k_v). The \
+SDF contact is not a discretisation of one contact, so it has nothing to converge to. It costs \
+{_bench_wall(by['SDF bowl, 5 initial points, 10 iterations']['raw']):.0f}–\
+{_bench_wall(by['SDF bowl, 40 initial points, 30 iterations']['raw']):.0f} s per Corralitos run.
+
+**Choosing a geometry.**
+
+- *A sphere (or point) slider on a spherical dish:* the tangent plane. It is exact, the \
+cheapest, and 20/20 here.
+- *Real, fixed collision geometry* (a stand-alone scene such as \
+`mjcf/fps_single_storey/scene_facets.xml`, or other bodies on the dish): facets, sized from \
+the sag for the displacement you need (|ub| within 2 % from h = 0.04 R). Do not read N, V, \
+uplift or impact from them unless h ≤ √3 R_d · tol · √(g δ)/v for your speeds and contact \
+stiffness.
+- *Not for a slider's contact forces:* the height field (about six springs at every grid \
+vertex) and the SDF bowl (a varying number of half-depth contacts)."""
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="a few settings on three scenarios")
     p.add_argument("--out", default=None, help="markdown file to write (default: print)")
     p.add_argument("--only", nargs="*", default=None,
                    help="run only the settings whose label contains one of these strings")
+    p.add_argument("--study", action="store_true",
+                   help="run the dish-geometry study (issue 12) instead: its section of --out "
+                        "(default docs/fidelity.md) and docs/fidelity_convergence.png")
     p.add_argument("--cache", default=None,
                    help="pickle file of per-setting results, reused for a setting when the "
                         "commit, the scenario set and the settings are the same")
     args = p.parse_args(argv)
-    import pickle
+    if args.study:
+        return study_main(args)
 
     cache = {}
     if args.cache and Path(args.cache).exists():
@@ -586,6 +984,10 @@ def main(argv=None) -> int:
                   floor=floor)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        old = Path(args.out).read_text() if Path(args.out).exists() else ""
+        if STUDY_BEGIN in old and STUDY_END in old:  # keep the study's section
+            md = _splice_study(md, old[old.index(STUDY_BEGIN):old.index(STUDY_END)
+                                       + len(STUDY_END)] + "\n")
         Path(args.out).write_text(md)
     else:
         print(md)
