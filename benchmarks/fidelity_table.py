@@ -883,6 +883,14 @@ static deflection. That is a contact {d_need / delta:.0f}× softer than the bear
 vertical frequency √(g/δ) = {math.sqrt(G / d_need):.0f} rad/s lies below the structure's \
 vertical mode (β ω0 = 88 rad/s): a different structure.
 
+**The range of resolutions.** The cost of the faceted dish grows about as its number of \
+facets ({_bench_wall(by['facets h 0.02 R']['raw']):.0f} s per Corralitos run at 0.02 R, \
+{_bench_wall(by[finest]['raw']):.0f} s at {fh}, 4.1× the facets). The next halving of the \
+facet area (h = 0.007 R, about 36 000 facets) would take, extrapolated, about \
+{_bench_wall(by[finest]['raw']) * 2 * 0.9:.0f} s, beyond the 60 s limit, so {fh} is the finest \
+the study runs. The height field's finest successful spacing is 0.02 m; below it the runs \
+fail (next paragraph).
+
 **Height field.** MuJoCo splits each grid cell into two triangular prisms. The grid has a \
 sample at the dish's centre, where six triangles meet, and the slider at rest touches all six \
 prisms: static deflection {stat('hfield h 0.04 m'):.3f} W/k_v at every spacing, about 1/6, so the \
