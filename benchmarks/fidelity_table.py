@@ -837,7 +837,8 @@ def study_text(study: list[dict], *, v_peak: float) -> str:
     finest = fac[-1]["label"] if fac else ""
     fh = f"h = {fac[-1]['res']:g} R" if fac else ""
     return f"""**Main finding.** Only the displacement errors of the facets and the height field \
-converge, roughly as h² (the facet sag); their V and N errors stay between {min(vn):.0f} % and \
+converge (|ub| as h^{ub_rate:.1f} and h^{_rate(rows['hfield'], 'ub_peak'):.1f}; the facet sag \
+is O(h²)); their V and N errors stay between {min(vn):.0f} % and \
 {max(vn):.0f} % at every resolution that runs, and the SDF bowl's errors do not fall with its settings. The tangent \
 plane runs Corralitos in {_bench_wall(t['raw']):.1f} s, is inside every tolerance \
 (worst/tol {t['sm']['ratio']:.2f}), and is the cheapest point in every panel.
