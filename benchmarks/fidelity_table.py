@@ -898,7 +898,9 @@ prisms: static deflection {stat('hfield h 0.04 m'):.3f} W/k_v at every spacing, 
 contact is about six times too stiff. Its N errors ({worst('hfield h 0.08 m', 'N_max'):.0f}–\
 {worst('hfield h 0.02 m', 'N_max'):.0f} %) do not fall with h, while |ub| does. At h ≤ 0.014 m a \
 slider touches more than 23 prisms (the contact sensor's slots; MuJoCo keeps at most 50 per \
-pair) and the runs fail.
+pair) and the runs fail. At 0.01 m even the settling and drop tests go wrong (the slider is \
+thrown off: static {stat('hfield h 0.01 m'):.1f} W/k_v, e \
+{by['hfield h 0.01 m']['raw']['restitution']:.2f}).
 
 **SDF bowl.** MuJoCo's SDF collision starts a gradient descent at each of `sdf_initpoints` \
 Halton points in the box where the two bounding boxes overlap. Every start that ends inside \
