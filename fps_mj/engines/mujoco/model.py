@@ -176,6 +176,10 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     elif settings.dish == "facets":
         mujoco_dish.add_facet_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
                                    default_class="dish")
+    elif settings.dish == "sdf":
+        mujoco_dish.add_sdf_dish(spec, radius=Rd, zc=R, plan_radius=plan, default_class="dish")
+        opt.sdf_iterations = settings.sdf_iterations
+        opt.sdf_initpoints = settings.sdf_initpoints
     else:
         mujoco_dish.add_hfield_dish(spec, radius=Rd, zc=R, plan_radius=plan, facet_size=facet,
                                     default_class="dish")

@@ -76,6 +76,10 @@ def slider_gap(m_gap: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex) -> floa
     mujoco.mj_forward(m_gap, d)
     dists = [d.contact[i].dist for i in range(d.ncon)
              if g in (d.contact[i].geom1, d.contact[i].geom2)]
+    if not dists and m_gap.geom_type[idx.dish_geoms[0]] == mujoco.mjtGeom.mjGEOM_SDF:
+        # MuJoCo's SDF collision reports penetrating contacts only (it ignores margins); the
+        # SDF bowl is the exact sphere, on which place_at_rest's first guess lies: gap 0
+        return 0.0
     if not dists:
         raise RuntimeError("no dish geometry within 5 mm of the slider")
     return float(min(dists))

@@ -13,7 +13,7 @@ import math
 from fps_mj.core.params import param
 from fps_mj.core.structure import ParameterError, Structure
 
-DISHES = ("tangent", "facets", "hfield")
+DISHES = ("tangent", "facets", "hfield", "sdf")
 SLIDERS = ("sphere", "lentil")
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
 SOLVERS = ("Newton", "CG", "PGS")
@@ -30,9 +30,10 @@ class MujocoSettings:
     ----------
     timestep : float
         Integration step [s].
-    dish : {"tangent", "facets", "hfield"}
+    dish : {"tangent", "facets", "hfield", "sdf"}
         Dish build: the exact sphere as its tangent plane at the slider, moved before every
-        step (sphere slider only); one convex prism per triangular facet; or a height field.
+        step (sphere slider only); one convex prism per triangular facet; a height field; or
+        MuJoCo's SDF bowl plugin (``mujoco.sdf.bowl``).
         See :mod:`fps_mj.engines.mujoco.dish` and ``docs/fidelity.md`` for how each compares.
     slider : {"sphere", "lentil"}
         Point-contact sphere, or articulated lens on a ball joint.
@@ -74,6 +75,13 @@ class MujocoSettings:
         Slip-speed threshold below which the phase is ``stick`` [m/s].
     chunk_steps : int
         Steps per rollout call (bounds memory; results do not depend on it) [-].
+    sdf_iterations : int
+        SDF dish only: gradient-descent iterations of MuJoCo's SDF collision per starting
+        point (``opt.sdf_iterations``; MuJoCo's default 10) [-].
+    sdf_initpoints : int
+        SDF dish only: starting points of the SDF collision, each of which can give one
+        contact (``opt.sdf_initpoints``; MuJoCo's default 40; at most 50, MuJoCo's
+        contacts per geom pair) [-].
     """
 
     timestep: float = param(5.0e-4, "s", "integration step")
@@ -98,6 +106,8 @@ class MujocoSettings:
     tolerance: float = param(1e-10, "-", "constraint-solver tolerance")
     stick_speed: float = param(1.0e-4, "m/s", "slip speed below which the phase is stick")
     chunk_steps: int = param(5000, "-", "steps per stepping call (results do not depend on it)")
+    sdf_iterations: int = param(10, "-", "SDF dish: collision iterations per starting point")
+    sdf_initpoints: int = param(40, "-", "SDF dish: collision starting points (at most 50)")
 
     def __post_init__(self) -> None:
         _check_positive_setting("timestep", self.timestep)
@@ -131,6 +141,11 @@ class MujocoSettings:
             if not isinstance(v, int) or v < (0 if name == "noslip_iterations" else 1):
                 raise ParameterError(f"{name} must be a non-negative int, got {v!r}")
         _check_positive_setting("tolerance", self.tolerance)
+        for name, top in (("sdf_iterations", 10**6), ("sdf_initpoints", 50)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or not 1 <= v <= top:
+                raise ParameterError(f"{name} must be an int in [1, {top}], got {v!r}",
+                                     argument=name, value=v)
 
     def resolved(self, structure: Structure) -> dict:
         """The settings with the R-dependent defaults filled in, for ``params``."""
