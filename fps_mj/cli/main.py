@@ -1,9 +1,10 @@
 """The ``fps-mj`` command line (the contract is ``docs/interface.md``).
 
 Subcommands: ``simulate``, ``compare``, ``validate``, ``paper``, ``sweep``, ``view``,
-``demo``. Every subcommand exits 0 on success; 2 with a one-line error on stderr, naming the
-flag or the file, on bad input (an :class:`~fps_mj.core.errors.InputError` or an unreadable or
-unwritable file) or a failed run; anything else is a bug, reported with its traceback (exit 1).
+``demo``, ``mjviewer``. Every subcommand exits 0 on success; 2 with a one-line error on
+stderr, naming the flag or the file, on bad input (an :class:`~fps_mj.core.errors.InputError`
+or an unreadable or unwritable file) or a failed run; anything else is a bug, reported with
+its traceback (exit 1).
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ _SUBCOMMANDS = {
     "sweep": studies.add_sweep,
     "view": viz.add_view,
     "demo": viz.add_demo,
+    "mjviewer": viz.add_mjviewer,
 }
 
 

@@ -1,4 +1,5 @@
-"""The viewer subcommands: ``view`` and ``demo`` (rerun recordings, :mod:`viz`).
+"""The viewer subcommands: ``view`` and ``demo`` (rerun recordings, :mod:`viz`) and
+``mjviewer`` (MuJoCo's own interactive viewer on the engine's model).
 
 Building these parsers imports neither rerun (0.3-0.5 s) nor the engines.
 """
@@ -69,3 +70,31 @@ def add_sink_arguments(p: argparse.ArgumentParser) -> None:
                    help="write the recording to standard output, to pipe into a viewer")
     g.add_argument("--headless", action="store_true",
                    help="do not spawn a viewer when no other sink flag is given")
+
+
+def _cmd_mjviewer(args: argparse.Namespace) -> int:
+    from fps_mj.engines.mujoco import live
+
+    live.require_display()  # before any work: the error the user needs, at once
+    run = options.run_from_args(args, engine="mujoco")
+    session = live.LiveRun(run.structure, run.motion.load(), ub0=run.ub0,
+                           output_dt=run.output_dt, settings=run.settings, speed=args.speed)
+    message = live.run_viewer(session, exit_at_end=args.exit_at_end)
+    print(f"fps-mj mjviewer: t = {session.session.time:.2f} s of "
+          f"{session.session.nstep * session.session.dt:.2f} s; {message}")
+    return 0
+
+
+def add_mjviewer(sub) -> None:
+    p = sub.add_parser(
+        "mjviewer", help="MuJoCo's interactive viewer on the model simulate runs, in real time",
+        description="Open MuJoCo's viewer on the model that `simulate --engine mujoco` runs, "
+                    "stepped by the same loop (the dish moved before every step, the ground "
+                    "motion applied), in real time. Space pauses, backspace restarts. Needs a "
+                    "display; without one, record with `fps-mj view --save FILE.rrd`.")
+    options.add_run_arguments(p, engine=False, case=False)
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="simulated seconds per wall-clock second [-] (default 1: real time)")
+    p.add_argument("--exit-at-end", action="store_true",
+                   help="close the viewer when the record ends (default: keep it open)")
+    p.set_defaults(func=_cmd_mjviewer)

@@ -85,6 +85,175 @@ def slider_gap(m_gap: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex) -> floa
     return float(min(dists))
 
 
+class Session:
+    """One MuJoCo run, advanced step by step: the loop that :func:`simulate` and the live
+    viewer (:mod:`fps_mj.engines.mujoco.live`) share.
+
+    Builds the model (cached), places the slider at rest at ``ub0``, and then
+    :meth:`advance` steps it under the ground motion: before every step the tangent-plane dish
+    is moved to the slider and the inertial forces ``-m a_g(t)`` are written (the steppers of
+    :mod:`fps_mj.engines.mujoco.stepping`). Outputs, peaks, events and energy accumulate as it
+    goes; :meth:`result` closes the run. The outputs do not depend on how the steps are split
+    into :meth:`advance` calls (a test checks it).
+
+    Parameters
+    ----------
+    structure : Structure
+    motion : fps_mj.core.ground_motion.GroundMotion
+        Ground acceleration [m/s^2]; the run lasts ``motion.duration``.
+    ub0 : float
+        Initial isolator displacement along x [m].
+    output_dt : float
+        Output sample interval [s]; a whole multiple of ``settings.timestep``.
+    settings : MujocoSettings, optional
+    model : mujoco.MjModel, optional
+        The compiled model to run, if not the engine's cached one (the live viewer compiles
+        its own, to change only what it draws); it must be ``build_spec(structure,
+        settings)`` compiled.
+    data : mujoco.MjData, optional
+        Data of ``model`` to run in (reset here), e.g. the one a viewer shows.
+    """
+
+    def __init__(self, structure: Structure, motion, *, ub0: float = 0.0,
+                 output_dt: float = OUTPUT_DT, settings: MujocoSettings | None = None,
+                 model: mujoco.MjModel | None = None, data: mujoco.MjData | None = None):
+        settings = settings or MujocoSettings()
+        self.wall0 = time.perf_counter()
+        if not (isinstance(output_dt, (int, float)) and math.isfinite(output_dt)
+                and output_dt > 0):
+            raise ParameterError(f"output_dt must be > 0, got {output_dt!r}",
+                                 argument="output_dt", value=output_dt)
+        dt = settings.timestep
+        every = int(round(output_dt / dt))
+        if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
+            raise ParameterError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
+                                 f"timestep ({dt!r} s)", argument="output_dt", value=output_dt)
+        if not (isinstance(ub0, (int, float)) and math.isfinite(ub0)):
+            raise ParameterError(f"ub0 must be a finite number [m], got {ub0!r}",
+                                 argument="ub0", value=ub0)
+        self.plan = settings.plan_radius_for(structure)
+        self.capacity = dish_capacity(structure, settings)
+        if abs(ub0) >= self.capacity:
+            raise ParameterError(f"ub0 ({ub0!r} m) is beyond the dish capacity "
+                                 f"{self.capacity:.3f} m (plan radius {self.plan!r} m)",
+                                 argument="ub0", value=ub0)
+        self.structure, self.motion, self.settings = structure, motion, settings
+        self.ub0, self.output_dt, self.dt, self.every = ub0, output_dt, dt, every
+
+        m = self.model = compile_model(structure, settings) if model is None else model
+        if data is None:
+            data = mujoco.MjData(m)
+        else:
+            mujoco.mj_resetData(m, data)
+        d = self.data = data
+        idx = self.index = ModelIndex(m, structure.rigid)
+        place_at_rest(m, d, structure, idx, ub0)
+        self.nstep = int(math.floor(motion.duration / dt + 1e-9))
+        self._body_mass = m.body_mass.copy()
+        self.acc = Accumulator(structure, settings, idx, m)
+        self.state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        mujoco.mj_getState(m, d, self.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self.acc.set_initial(self.state, d.sensordata.copy())
+        self.k = 0  # steps taken
+        self.status, self.message = Status.SUCCESS, "ok"
+        self._stepped = False
+        self._stepper = (TangentStepper(m, d, idx) if idx.dish_mocap >= 0
+                         else RolloutStepper(m, d))
+        self._stepper.__enter__()
+
+    @property
+    def done(self) -> bool:
+        """True once the record is over or the run has failed."""
+        return self.k >= self.nstep or self.status is not Status.SUCCESS
+
+    @property
+    def time(self) -> float:
+        """Simulated time reached [s]."""
+        return self.k * self.dt
+
+    def advance(self, n: int) -> int:
+        """Take the next ``n`` steps (fewer at the end of the record); returns the number taken.
+
+        A MuJoCo warning, NaN, the slider beyond the dish capacity or more contacts than the
+        sensor reports end the run (``status`` FAILED, ``message``).
+        """
+        if self.done or self._stepper is None:
+            return 0
+        settings, dt, k0, acc = self.settings, self.dt, self.k, self.acc
+        n = min(int(n), self.nstep - k0)
+        ag = self.motion.accel_at((k0 + np.arange(n)) * dt)  # acts over step j
+        xfrc = -self._body_mass[None, :, None] * ag[:, None, :]  # -m a_g on every body
+        st, sd = self._stepper.steps(self.state, xfrc)
+        # the time of the state after step j, from the step count (not accumulated, so that
+        # it does not depend on how the steps were split)
+        st[:, 0] = (k0 + 1 + np.arange(n)) * dt
+        # the sensors of step j are computed at the state before it
+        pre = np.vstack([self.state[None, :], st[:-1]])
+        bad_msg = warning_message(self.data)
+        finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
+        n_ok = n if finite.all() else int(np.argmin(finite))
+        acc.add_chunk(pre[:n_ok], sd[:n_ok], ag[:n_ok], st[:n_ok], first_index=k0,
+                      every=self.every)
+        if bad_msg or n_ok < n:
+            parts = [bad_msg] if bad_msg else []
+            if n_ok < n:
+                parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * dt:.6g} s")
+            self._fail("diverged: " + "; ".join(parts)
+                       + f" (timestep {dt!r} s; MuJoCo would have reset the state)")
+        elif acc.ub_h_max > self.capacity:
+            self._fail(f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
+                       f"capacity {self.capacity:.3f} m (plan radius {self.plan!r} m)")
+        elif acc.max_found >= contact_slots(settings):
+            self._fail(f"{acc.max_found} simultaneous slider contacts: the contact sensor "
+                       f"reports at most {contact_slots(settings) - 1} reliably")
+        else:
+            self.state = st[-1].copy()
+            self.k += n
+            self._stepped = True
+        return n
+
+    def _fail(self, message: str) -> None:
+        self.status, self.message = Status.FAILED, message
+
+    def sync_data(self) -> None:
+        """Make ``data`` hold the state reached, with the dish placed and its contacts
+        computed (the rollout stepper advances copies of the data)."""
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, self.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        place_dish(m, d, self.index)
+        mujoco.mj_forward(m, d)
+
+    def close(self) -> None:
+        """Release the stepper (idempotent)."""
+        if self._stepper is not None:
+            self._stepper.__exit__(None, None, None)
+            self._stepper = None
+
+    def result(self) -> SimulationResult:
+        """Close the run and return its :class:`SimulationResult`."""
+        structure, settings, acc, idx = self.structure, self.settings, self.acc, self.index
+        self.close()
+        if self.status is Status.SUCCESS and self._stepped:
+            # the final state, with its contact forces, closes the series
+            self.sync_data()
+            acc.add_final(self.state, self.data.sensordata.copy(), self.nstep, self.every)
+        wall = time.perf_counter() - self.wall0
+        params = dict(structure.as_dict())
+        params.update({"mujoco_" + k: v for k, v in settings.resolved(structure).items()})
+        cp = contact_parameters(structure, settings)
+        params.update(
+            ub0=self.ub0, output_dt=self.output_dt, mujoco_version=mujoco.__version__,
+            mujoco_solref=list(cp["solref"]), mujoco_solimp=list(cp["solimp"]),
+            mujoco_m_eff=cp["m_eff"], mujoco_nfacet=len(idx.dish_geoms),
+            mujoco_nstep=acc.nsteps,
+            mujoco_contacts_per_step_mean=acc.contacts_sum / max(acc.nsteps, 1),
+            mujoco_contacts_per_step_max=acc.max_found,
+            mujoco_stick_speed=settings.stick_speed,
+        )
+        return acc.result(status=self.status, message=self.message, params=params,
+                          wall_s=wall)
+
+
 def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float = OUTPUT_DT,
              settings: MujocoSettings | None = None) -> SimulationResult:
     """Simulate ``structure`` on its FPS bearing under ``motion`` with MuJoCo.
@@ -108,92 +277,10 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
         leaving the dish or more contacts than the sensor reports; the time histories then stop
         at the last good sample.
     """
-    settings = settings or MujocoSettings()
-    wall0 = time.perf_counter()
-    if not (isinstance(output_dt, (int, float)) and math.isfinite(output_dt) and output_dt > 0):
-        raise ParameterError(f"output_dt must be > 0, got {output_dt!r}")
-    dt = settings.timestep
-    every = int(round(output_dt / dt))
-    if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
-        raise ParameterError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
-                         f"timestep ({dt!r} s)")
-    if not (isinstance(ub0, (int, float)) and math.isfinite(ub0)):
-        raise ParameterError(f"ub0 must be a finite number [m], got {ub0!r}")
-    plan = settings.plan_radius_for(structure)
-    capacity = dish_capacity(structure, settings)
-    if abs(ub0) >= capacity:
-        raise ParameterError(f"ub0 ({ub0!r} m) is beyond the dish capacity {capacity:.3f} m "
-                         f"(plan radius {plan!r} m)")
-
-    m = compile_model(structure, settings)
-    d = mujoco.MjData(m)
-    idx = ModelIndex(m, structure.rigid)
-    place_at_rest(m, d, structure, idx, ub0)
-
-    nstep = int(math.floor(motion.duration / dt + 1e-9))
-    nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    body_mass = m.body_mass.copy()
-    acc = Accumulator(structure, settings, idx, m)
-    state0 = np.empty(nstate)
-    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    acc.set_initial(state0, d.sensordata.copy())
-
-    status, message = Status.SUCCESS, "ok"
-    k0 = 0
-    last = None
-    stepper = (TangentStepper(m, d, idx) if idx.dish_mocap >= 0
-               else RolloutStepper(m, d))
-    with stepper:
-        while k0 < nstep:
-            n = min(settings.chunk_steps, nstep - k0)
-            ag = motion.accel_at((k0 + np.arange(n)) * dt)  # acts over step j
-            xfrc = -body_mass[None, :, None] * ag[:, None, :]  # -m a_g on every body (n, nbody, 3)
-            st, sd = stepper.steps(state0, xfrc)
-            # the sensors of step j are computed at the state before it
-            pre = np.vstack([state0[None, :], st[:-1]])
-            bad_msg = warning_message(d)
-            finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
-            n_ok = n if finite.all() else int(np.argmin(finite))
-            acc.add_chunk(pre[:n_ok], sd[:n_ok], ag[:n_ok], st[:n_ok], first_index=k0,
-                          every=every)
-            if bad_msg or n_ok < n:
-                status = Status.FAILED
-                parts = [bad_msg] if bad_msg else []
-                if n_ok < n:
-                    parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * dt:.6g} s")
-                message = ("diverged: " + "; ".join(parts)
-                           + f" (timestep {dt!r} s; MuJoCo would have reset the state)")
-                break
-            if acc.ub_h_max > capacity:
-                status = Status.FAILED
-                message = (f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
-                           f"capacity {capacity:.3f} m (plan radius {plan!r} m)")
-                break
-            if acc.max_found >= contact_slots(settings):
-                status = Status.FAILED
-                message = (f"{acc.max_found} simultaneous slider contacts: the contact sensor "
-                           f"reports at most {contact_slots(settings) - 1} reliably")
-                break
-            state0 = st[-1].copy()
-            k0 += n
-            last = state0
-    if status is Status.SUCCESS and last is not None:
-        # the final state, with its contact forces, closes the series
-        mujoco.mj_setState(m, d, last, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        place_dish(m, d, idx)
-        mujoco.mj_forward(m, d)
-        acc.add_final(last, d.sensordata.copy(), nstep, every)
-    wall = time.perf_counter() - wall0
-    params = dict(structure.as_dict())
-    params.update({"mujoco_" + k: v for k, v in settings.resolved(structure).items()})
-    cp = contact_parameters(structure, settings)
-    params.update(
-        ub0=ub0, output_dt=output_dt, mujoco_version=mujoco.__version__,
-        mujoco_solref=list(cp["solref"]), mujoco_solimp=list(cp["solimp"]),
-        mujoco_m_eff=cp["m_eff"], mujoco_nfacet=len(idx.dish_geoms), mujoco_nstep=acc.nsteps,
-        mujoco_contacts_per_step_mean=acc.contacts_sum / max(acc.nsteps, 1),
-        mujoco_contacts_per_step_max=acc.max_found,
-        mujoco_stick_speed=settings.stick_speed,
-    )
-    return acc.result(status=status, message=message, params=params, wall_s=wall)
-
+    session = Session(structure, motion, ub0=ub0, output_dt=output_dt, settings=settings)
+    try:
+        while not session.done:
+            session.advance(session.settings.chunk_steps)
+    finally:
+        session.close()
+    return session.result()

@@ -1,0 +1,155 @@
+"""MuJoCo's own interactive viewer on the model that ``fps-mj simulate --engine mujoco`` runs.
+
+:class:`LiveRun` drives a :class:`~fps_mj.engines.mujoco.run.Session` (the engine's own
+stepping loop: the dish moved before every step, the ground motion applied) in frames of
+wall time, with pause, restart and a speed factor; :func:`run_viewer` shows it in
+``mujoco.viewer.launch_passive`` with the contact points and force arrows drawn. Nothing here
+steps the model another way: a run driven frame by frame gives exactly ``simulate``'s outputs
+(``tests/test_mujoco_live.py``).
+
+Keys in the viewer (besides MuJoCo's own): space pauses and resumes, backspace restarts the
+record from the start.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import mujoco
+
+from fps_mj.core.errors import InputError
+from fps_mj.core.runspec import OUTPUT_DT
+from fps_mj.core.structure import Structure
+
+from .model import build_spec
+from .run import Session
+from .settings import MujocoSettings
+
+#: GLFW key codes of the viewer's extra keys.
+KEY_SPACE, KEY_BACKSPACE = 32, 259
+#: Length of the normal-force arrow of a force equal to the weight W [m].
+FORCE_ARROW_AT_W = 0.5
+
+
+def has_display() -> bool:
+    """Whether a window can be opened: on Linux an X11 or Wayland display must be named."""
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def require_display() -> None:
+    """Raise a one-line :class:`InputError` unless :func:`has_display`."""
+    if not has_display():
+        raise InputError("no display (DISPLAY and WAYLAND_DISPLAY are unset): MuJoCo's viewer "
+                         "needs a window; record the run for rerun instead with "
+                         "fps-mj view --save FILE.rrd", argument="display")
+
+
+def viewer_model(structure: Structure, settings: MujocoSettings) -> mujoco.MjModel:
+    """The engine's model, compiled anew (the cached one is never edited), with what the
+    viewer draws sized for the bearing: contact points and force arrows in proportion to the
+    slider, a force of W drawn :data:`FORCE_ARROW_AT_W` long (MuJoCo's default, 5 mm/N, would
+    draw it kilometres long), and the slider translucent so that the contact point under it
+    and the force arrow through it show (the dish's surface too, seen from above). Physics is
+    untouched."""
+    spec = build_spec(structure, settings)
+    spec.geom("slider").rgba = [0.80, 0.45, 0.20, 0.35]
+    spec.geom("dish_visual").rgba = [0.62, 0.64, 0.68, 0.3]
+    spec.visual.scale.contactwidth = 0.05  # [-] of the model's mean size
+    spec.visual.scale.contactheight = 0.01
+    spec.visual.scale.forcewidth = 0.08
+    spec.visual.headlight.diffuse = [0.7, 0.7, 0.7]  # the model has no light of its own
+    spec.visual.headlight.ambient = [0.4, 0.4, 0.4]
+    m = spec.compile()
+    # MuJoCo draws a force F as an arrow F map.force / meanmass long [m]
+    m.vis.map.force = FORCE_ARROW_AT_W * m.stat.meanmass / structure.W
+    return m
+
+
+class LiveRun:
+    """A MuJoCo run advanced in frames of wall time.
+
+    Parameters
+    ----------
+    structure, motion, ub0, output_dt, settings
+        As :func:`fps_mj.engines.mujoco.simulate`.
+    speed : float
+        Simulated seconds per wall-clock second [-] (1: real time).
+    """
+
+    def __init__(self, structure: Structure, motion, *, ub0: float = 0.0,
+                 output_dt: float = OUTPUT_DT, settings: MujocoSettings | None = None,
+                 speed: float = 1.0):
+        if not (speed > 0):
+            raise InputError(f"speed must be > 0, got {speed!r}", argument="speed",
+                             value=speed)
+        self.settings = settings or MujocoSettings()
+        self.args = dict(ub0=ub0, output_dt=output_dt, settings=self.settings)
+        self.structure, self.motion, self.speed = structure, motion, speed
+        self.model = viewer_model(structure, self.settings)
+        self.data = mujoco.MjData(self.model)
+        self.paused = False
+        self.restart()
+
+    def restart(self) -> None:
+        """Back to the start of the record, in the same data (the viewer keeps showing it)."""
+        self.session = Session(self.structure, self.motion, model=self.model, data=self.data,
+                               **self.args)
+        self.session.sync_data()
+        self._debt = 0.0  # simulated time owed to the wall clock [s]
+
+    def frame(self, wall_dt: float) -> int:
+        """Advance by ``speed * wall_dt`` of simulated time (whole steps; the remainder is
+        carried to the next frame); returns the steps taken. Nothing while paused or done."""
+        if self.paused or self.session.done:
+            return 0
+        self._debt += self.speed * wall_dt
+        n = int(self._debt / self.session.dt)
+        if n <= 0:
+            return 0
+        taken = self.session.advance(n)
+        self._debt -= taken * self.session.dt
+        self.session.sync_data()
+        return taken
+
+    def key(self, keycode: int) -> None:
+        """The viewer's key callback: space pauses or resumes, backspace restarts."""
+        if keycode == KEY_SPACE:
+            self.paused = not self.paused
+        elif keycode == KEY_BACKSPACE:
+            self.restart()
+
+
+def run_viewer(live: LiveRun, *, exit_at_end: bool = False, max_frame_dt: float = 0.05) -> str:
+    """Show ``live`` in MuJoCo's passive viewer until the window closes (or, with
+    ``exit_at_end``, until the record ends); returns the run's status message.
+
+    Raises
+    ------
+    InputError
+        No display to open a window on.
+    """
+    require_display()
+    import mujoco.viewer
+
+    with mujoco.viewer.launch_passive(live.model, live.data, key_callback=live.key) as v:
+        with v.lock():
+            v.opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = 1
+            v.opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = 1
+            v.cam.lookat[:] = [0.0, 0.0, 0.3 * live.structure.R]
+            v.cam.distance = 3.0 * live.structure.R
+            v.cam.elevation = -30.0
+        last = time.perf_counter()
+        while v.is_running():
+            now = time.perf_counter()
+            with v.lock():
+                live.frame(min(now - last, max_frame_dt))
+            last = now
+            v.sync()
+            if exit_at_end and live.session.done:
+                break
+            time.sleep(max(0.0, 1 / 60 - (time.perf_counter() - now)))
+    return live.session.message
