@@ -3,8 +3,8 @@
 
   <visual>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.6 0.6 0.6"/>
-    <map force="4.24737e-07"/>
-    <scale forcewidth="0.02" contactwidth="0.05" contactheight="0.01"/>
+    <map force="0.0509684"/>
+    <scale forcewidth="0.08" contactwidth="0.05" contactheight="0.01"/>
   </visual>
 
   <asset>

@@ -23,14 +23,12 @@ from fps_mj.core.errors import InputError
 from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import Structure
 
-from .model import build_spec
+from .model import FORCE_ARROW_AT_W, build_spec, size_contact_visuals  # noqa: F401 (re-exported)
 from .run import Session
 from .settings import MujocoSettings
 
 #: GLFW key codes of the viewer's extra keys.
 KEY_SPACE, KEY_BACKSPACE = 32, 259
-#: Length of the normal-force arrow of a force equal to the weight W [m].
-FORCE_ARROW_AT_W = 0.5
 
 
 def has_display() -> bool:
@@ -50,22 +48,17 @@ def require_display() -> None:
 
 def viewer_model(structure: Structure, settings: MujocoSettings) -> mujoco.MjModel:
     """The engine's model, compiled anew (the cached one is never edited), with what the
-    viewer draws sized for the bearing: contact points and force arrows in proportion to the
-    slider, a force of W drawn :data:`FORCE_ARROW_AT_W` long (MuJoCo's default, 5 mm/N, would
-    draw it kilometres long), and the slider translucent so that the contact point under it
-    and the force arrow through it show (the dish's surface too, seen from above). Physics is
-    untouched."""
+    viewer draws sized for the bearing (:func:`~fps_mj.engines.mujoco.model.
+    size_contact_visuals`: a contact force of W drawn 0.5 m long), a light, and the slider
+    and dish translucent so that the contact point under the slider and the force arrow
+    through it show. Physics is untouched."""
     spec = build_spec(structure, settings)
     spec.geom("slider").rgba = [0.80, 0.45, 0.20, 0.35]
     spec.geom("dish_visual").rgba = [0.62, 0.64, 0.68, 0.3]
-    spec.visual.scale.contactwidth = 0.05  # [-] of the model's mean size
-    spec.visual.scale.contactheight = 0.01
-    spec.visual.scale.forcewidth = 0.08
     spec.visual.headlight.diffuse = [0.7, 0.7, 0.7]  # the model has no light of its own
     spec.visual.headlight.ambient = [0.4, 0.4, 0.4]
     m = spec.compile()
-    # MuJoCo draws a force F as an arrow F map.force / meanmass long [m]
-    m.vis.map.force = FORCE_ARROW_AT_W * m.stat.meanmass / structure.W
+    size_contact_visuals(m.vis, W=structure.W, meanmass=m.stat.meanmass)
     return m
 
 

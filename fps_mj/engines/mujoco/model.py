@@ -300,10 +300,39 @@ def write_mjcf(folder, structure: Structure | None = None,
     spec = build_spec(structure, settings or MujocoSettings())
     folder = Path(folder)
     atomic_write_text(folder / "fps_single_storey.xml", spec.to_xml())
+    xml = scene_xml("fps_single_storey.xml", name="fps_single_storey scene")
+    atomic_write_text(folder / "scene.xml", xml)
+
+
+
+#: Length of the contact-force arrow of a force equal to the weight W [m], where a scene or
+#: the live viewer sizes its contact visuals.
+FORCE_ARROW_AT_W = 0.5
+
+
+def size_contact_visuals(visual, *, W: float, meanmass: float) -> None:
+    """Size the contact visuals of a spec's or model's ``visual``/``vis`` for the bearing:
+    contact points and force arrows in proportion to the slider, and a contact force of W
+    [N] drawn :data:`FORCE_ARROW_AT_W` long (MuJoCo draws a force F as an arrow
+    ``F map.force / meanmass`` long, ``meanmass`` [kg] the compiled model's; its default would
+    draw W kilometres long)."""
+    visual.scale.contactwidth = 0.05  # [-] of the model's mean size
+    visual.scale.contactheight = 0.01
+    visual.scale.forcewidth = 0.08
+    visual.map.force = FORCE_ARROW_AT_W * meanmass / W
+
+
+def scene_xml(model_file: str, *, name: str, structure: Structure | None = None,
+              meanmass: float | None = None) -> str:
+    """A Menagerie-style scene that includes ``model_file`` and adds a floor, a light and a
+    texture; with ``structure`` and the model's ``meanmass`` [kg], its contact visuals are sized
+    by :func:`size_contact_visuals`."""
     scene = mujoco.MjSpec()
-    scene.modelname = "fps_single_storey scene"
+    scene.modelname = name
     scene.visual.headlight.diffuse = [0.6, 0.6, 0.6]
     scene.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    if structure is not None:
+        size_contact_visuals(scene.visual, W=structure.W, meanmass=meanmass)
     tex = scene.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                             builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
                             rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3])
@@ -314,6 +343,4 @@ def write_mjcf(folder, structure: Structure | None = None,
                              pos=[0, 0, -0.25], material="grid", contype=0, conaffinity=0)
     xml = scene.to_xml()
     # the scene includes the model file (an <include> is not an MjSpec element)
-    xml = xml.replace("<worldbody>", '<include file="fps_single_storey.xml"/>\n\n  <worldbody>', 1)
-    atomic_write_text(folder / "scene.xml", xml)
-
+    return xml.replace("<worldbody>", f'<include file="{model_file}"/>\n\n  <worldbody>', 1)

@@ -30,9 +30,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from fps_mj.core.structure import Structure
+from fps_mj.core.structure import ParameterError, Structure
 
-from .model import build_spec
+from .model import build_spec, scene_xml
 from .observe import ModelIndex
 from .run import place_at_rest
 from .settings import MujocoSettings
@@ -99,34 +99,6 @@ def _keyframe_states(xml: str, structure: Structure) -> list[tuple[str, np.ndarr
     return out
 
 
-def _scene_xml(model_file: str, structure: Structure) -> str:
-    """The scene: floor, light, texture, and an include of ``model_file``.
-
-    The viewer's contact markers are sized for the slider (MuJoCo scales them by the model's
-    mean body size, about 1 m here), and a contact force of W draws as an arrow of 0.5 m
-    (MuJoCo's default, 5 mm/N, would draw it kilometres long).
-    """
-    scene = mujoco.MjSpec()
-    scene.modelname = "fps_single_storey_facets scene"
-    scene.visual.headlight.diffuse = [0.6, 0.6, 0.6]
-    scene.visual.headlight.ambient = [0.3, 0.3, 0.3]
-    scene.visual.scale.contactwidth = 0.05  # [-] of the mean size
-    scene.visual.scale.contactheight = 0.01
-    scene.visual.scale.forcewidth = 0.02
-    scene.visual.map.force = 0.5 / structure.W  # [m/N]
-    tex = scene.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
-                            rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3])
-    mat = scene.add_material(name="grid", texrepeat=[5, 5], reflectance=0.2)
-    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
-    scene.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
-    scene.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                             pos=[0, 0, -0.25], material="grid", contype=0, conaffinity=0)
-    xml = scene.to_xml()
-    # an <include> is not an MjSpec element (as in fps_mj.engines.mujoco.write_mjcf)
-    return xml.replace("<worldbody>", f'<include file="{model_file}"/>\n\n  <worldbody>', 1)
-
-
 def facets_scene_files(structure: Structure = SCENE_STRUCTURE,
                        settings: MujocoSettings = SCENE_SETTINGS) -> dict[str, str]:
     """The faceted scene's files, ``{file name: XML text}``.
@@ -146,10 +118,11 @@ def facets_scene_files(structure: Structure = SCENE_STRUCTURE,
         ``{FACETS_MODEL: model XML, FACETS_SCENE: scene XML}``.
     """
     if not structure.rigid:
-        raise ValueError(f"structure must be rigid (T0 = 0), got T0 = {structure.T0!r}")
+        raise ParameterError(f"structure must be rigid (T0 = 0), got T0 = {structure.T0!r}",
+                             argument="T0", value=structure.T0)
     if settings.dish not in ("facets", "hfield"):
-        raise ValueError(f"settings.dish must be a fixed dish ('facets' or 'hfield'), "
-                         f"got {settings.dish!r}")
+        raise ParameterError(f"dish must be a fixed dish ('facets' or 'hfield'), got "
+                             f"{settings.dish!r}", argument="dish", value=settings.dish)
     spec = build_spec(structure, settings)
     spec.modelname = "fps_single_storey_facets"
     _add_building(spec, structure)
@@ -157,12 +130,16 @@ def facets_scene_files(structure: Structure = SCENE_STRUCTURE,
     spec = mujoco.MjSpec.from_string(spec.to_xml())
     for name, qpos, qvel in _keyframe_states(spec.to_xml(), structure):
         spec.add_key(name=name, time=0.0, qpos=qpos.tolist(), qvel=qvel.tolist())
-    return {FACETS_MODEL: spec.to_xml(), FACETS_SCENE: _scene_xml(FACETS_MODEL, structure)}
+    xml = spec.to_xml()
+    # the viewer's contact markers sized for the slider, a contact force of W drawn 0.5 m long
+    scene = scene_xml(FACETS_MODEL, name="fps_single_storey_facets scene", structure=structure,
+                      meanmass=mujoco.MjModel.from_xml_string(xml).stat.meanmass)
+    return {FACETS_MODEL: xml, FACETS_SCENE: scene}
 
 
 def write_facets_scene(folder, **kwargs) -> list[Path]:
     """Write :func:`facets_scene_files` into ``folder``; returns the paths written."""
-    from .results import atomic_write_text
+    from fps_mj.core.results import atomic_write_text
 
     folder = Path(folder)
     paths = []
