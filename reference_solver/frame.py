@@ -1,0 +1,625 @@
+"""Reference solver of a planar frame on several FPS bearings: :func:`simulate_frame`.
+
+The paper's four-storey frame (Almazán, de la Llera & Inaudi 1998, Fig. 2b, Figs. 12-13) and any
+:class:`fps_mj.core.frame.FrameStructure`, in the paper's two models:
+
+- ``model="exact"``: the linear superstructure with all its vertical and rotational DOFs on
+  bearings with the exact spherical geometry of eq. 3 and the physical gap model (PHYSICS.md
+  §3): a unilateral spring-dashpot N = max(0, kv delta + cv delta'), flight and impact, with
+  gravity (the run starts from the static gravity state) and the x and z ground motion;
+- ``model="approximate"``: no vertical dynamics and no overturning, the multi-storey case I:
+  the frame's horizontal DOFs (vertical and rotational DOFs condensed statically, Guyan, with the
+  bearings held vertically) on bearings with eq. 2 and ``N_i = W_i``, the static load; x input
+  only.
+
+Stick <-> slip, liftoff and impact are located events per bearing
+(:mod:`reference_solver.frame_kernel`).
+
+**Integration.** The frame's local modes (column axial and joint rotation modes up to ~300 Hz,
+the base nodes on their contact springs up to ~600 Hz) make the full model stiff for an
+explicit integrator, while the response that matters lies below ~50 Hz (the contact bounce
+sqrt(g / 0.1 mm) = 50 Hz, the vertical mode 18 Hz). The superstructure is therefore reduced by
+Craig-Bampton: the bearing nodes' (u, v) stay physical DOFs (their static constraint modes
+carry the frame quasi-statically), and the modes of the superstructure on held bearings (the
+fixed interface, the supports of T0) are kept up to ``FrameSettings.f_cut``, plus the static
+responses to the x and z inertial loads (residual vectors: the static gravity state and the
+quasi-static response to ground motion are then exact whatever the cut). The reduced system is
+integrated by the same event-located Dormand-Prince 5(4) as the single-storey solver; the
+convergence with the cut and the tolerance is tested (tests/test_reference_frame.py).
+
+**Damping.** Constant modal damping xi on every retained mode of the superstructure on held
+bearings (``C = diag(2 xi omega_k m_k)`` in those coordinates), none on the interface's
+quasi-static motion: rigid-body motion on the bearings is undamped, as in the single-storey
+system's ``c (x_s' - x_b')``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from fps_mj.core.errors import InputError
+from fps_mj.core.frame import G, FrameModel, FrameStructure, StaticResult
+from fps_mj.results import PEAK_KEYS, SimulationResult, Status
+
+from . import frame_kernel as fk
+
+MODELS = ("exact", "approximate")
+EVENT_NAMES = ("stick", "slip", "liftoff", "impact")
+
+
+@dataclasses.dataclass(frozen=True)
+class FrameSettings:
+    """Numerical settings of the frame reference solver.
+
+    Parameters
+    ----------
+    rtol : float
+        Relative tolerance of the Dormand-Prince error control [-]. The default 1e-6 is
+        converged: 1e-7 changes peak N and column shear by < 1e-5 relative on Corralitos.
+    f_cut : float or None
+        Highest frequency [Hz] of the retained modes of the superstructure on held bearings;
+        None (default) keeps them all: the reduction is then an exact change of coordinates
+        of the full frame model.
+    residual_vectors : bool
+        Add the static responses to the x and z inertial loads to the retained modes.
+    h_max : float
+        Largest step [s]; steps never cross a record sample either.
+    mass : {"consistent", "lumped"}
+        Element mass formulation (paper: consistent).
+    max_steps, max_events : int
+        Budgets; exceeding one fails the run.
+    """
+
+    rtol: float = 1e-6
+    f_cut: float | None = None
+    residual_vectors: bool = True
+    h_max: float = 0.01
+    mass: str = "consistent"
+    max_steps: int = 5_000_000
+    max_events: int = 200_000
+
+    def __post_init__(self):
+        if not (isinstance(self.rtol, float) and 0 < self.rtol < 1e-2):
+            raise InputError(f"rtol must be in (0, 1e-2), got {self.rtol!r}", argument="rtol",
+                             value=self.rtol)
+        if self.f_cut is not None and not (self.f_cut > 0 and math.isfinite(self.f_cut)):
+            raise InputError(f"f_cut must be > 0 [Hz] or None, got {self.f_cut!r}",
+                             argument="f_cut", value=self.f_cut)
+        if not self.h_max > 0:
+            raise InputError(f"h_max must be > 0 [s], got {self.h_max!r}", argument="h_max",
+                             value=self.h_max)
+        if self.mass not in ("consistent", "lumped"):
+            raise InputError(f"mass must be 'consistent' or 'lumped', got {self.mass!r}",
+                             argument="mass", value=self.mass)
+
+
+@dataclasses.dataclass(frozen=True)
+class ReducedFrame:
+    """The reduced superstructure the kernel integrates (see the module docstring).
+
+    Attributes
+    ----------
+    model : str
+    T : (ndof x n) array
+        Physical DOFs of the frame model from the generalised coordinates xi.
+    M, K, C : (n x n) arrays
+        Reduced mass [kg], stiffness [N/m], damping [N s/m] (xi in metres).
+    r_x, r_z : (n,) arrays
+        Rigid unit translations in xi.
+    bdof : (nb x 2) int array
+        Each bearing's (u, v) position in xi (v = -1 in the approximate model).
+    omega : (nmodes,) array
+        Circular frequencies of the retained Ritz coordinates [rad/s].
+    frame : FrameModel
+    static : StaticResult
+        Gravity analysis of the full frame model.
+    xi0 : (n,) array
+        Static gravity state in xi (zero in the approximate model).
+    """
+
+    model: str
+    T: np.ndarray
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    r_x: np.ndarray
+    r_z: np.ndarray
+    bdof: np.ndarray
+    omega: np.ndarray
+    frame: FrameModel
+    static: StaticResult
+    xi0: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.M.shape[0]
+
+
+def _ritz(Kff, Mff, vecs):
+    """M-orthonormal Ritz vectors and frequencies of span(vecs) (columns)."""
+    # orthonormalise the basis first (drop dependent directions)
+    Q, Rq = np.linalg.qr(vecs)
+    keep = np.abs(np.diag(Rq)) > 1e-10 * np.abs(np.diag(Rq)).max()
+    Q = Q[:, keep]
+    Kr = Q.T @ Kff @ Q
+    Mr = Q.T @ Mff @ Q
+    Lc = np.linalg.cholesky(0.5 * (Mr + Mr.T))
+    Li = np.linalg.inv(Lc)
+    w2, Yv = np.linalg.eigh(Li @ (0.5 * (Kr + Kr.T)) @ Li.T)
+    return np.sqrt(np.maximum(w2, 0.0)), Q @ (Li.T @ Yv)
+
+
+def _craig_bampton(K, M, b, f_cut, residual_loads, xi_damp):
+    """Craig-Bampton reduction of (K, M) keeping DOFs ``b`` physical.
+
+    Returns T (ndof x n), omega of the Ritz coordinates, and the modal damping matrix."""
+    ndof = K.shape[0]
+    f = np.array([i for i in range(ndof) if i not in set(b.tolist())], dtype=np.int64)
+    Kff = K[np.ix_(f, f)]
+    Mff = M[np.ix_(f, f)]
+    Psi = -np.linalg.solve(Kff, K[np.ix_(f, b)])
+    Lc = np.linalg.cholesky(Mff)
+    Li = np.linalg.inv(Lc)
+    w2, Yv = np.linalg.eigh(Li @ Kff @ Li.T)
+    w = np.sqrt(np.maximum(w2, 0.0))
+    Phi = Li.T @ Yv
+    if f_cut is not None:
+        sel = w <= 2 * math.pi * f_cut
+        basis = Phi[:, sel]
+        if residual_loads is not None and sel.sum() < len(w):
+            resid = np.linalg.solve(Kff, residual_loads[f])
+            basis = np.hstack([basis, resid])
+        if basis.shape[1] == 0:
+            omega = np.zeros(0)
+            V = np.zeros((len(f), 0))
+        else:
+            omega, V = _ritz(Kff, Mff, basis)
+    else:
+        omega, V = w, Phi
+    # scale each Ritz vector to a unit largest translation (xi in metres)
+    scale = np.abs(V).max(axis=0) if V.shape[1] else np.zeros(0)
+    V = V / np.where(scale > 0, scale, 1.0)
+    nb = len(b)
+    n = nb + V.shape[1]
+    T = np.zeros((ndof, n))
+    T[b, np.arange(nb)] = 1.0
+    T[np.ix_(f, np.arange(nb))] = Psi
+    T[np.ix_(f, np.arange(nb, n))] = V
+    mk = np.einsum("ik,ij,jk->k", V, Mff, V)
+    C = np.zeros((n, n))
+    C[nb:, nb:] = np.diag(2 * xi_damp * omega * mk)
+    return T, omega, C
+
+
+def reduce_frame(structure: FrameStructure, *, model: str = "exact",
+                 settings: "FrameSettings | None" = None) -> ReducedFrame:
+    """Build the reduced superstructure of ``structure`` for ``model`` (see module docstring)."""
+    settings = settings or FrameSettings()
+    if model not in MODELS:
+        raise InputError(f"model must be one of {', '.join(MODELS)}, got {model!r}",
+                         argument="model", value=model)
+    fm = FrameModel(structure, mass=settings.mass)
+    static = fm.gravity()
+    nb = len(structure.bearings)
+    if model == "exact":
+        b = fm.bearing_dofs.ravel().astype(np.int64)  # u1, v1, u2, v2, ...
+        loads = np.stack([fm.M @ fm.r_x, fm.M @ fm.r_z], axis=1)
+        T, omega, C = _craig_bampton(fm.K, fm.M, b, settings.f_cut,
+                                     loads if settings.residual_vectors else None,
+                                     structure.xi)
+        bdof = np.arange(2 * nb, dtype=np.int64).reshape(nb, 2)
+        r_x = np.zeros(T.shape[1])
+        r_z = np.zeros(T.shape[1])
+        r_x[bdof[:, 0]] = 1.0
+        r_z[bdof[:, 1]] = 1.0
+    else:
+        # Guyan: vertical and rotational DOFs condensed onto the horizontal ones, with the
+        # bearings held vertically (no vertical dynamics, no overturning)
+        hdofs = sorted({fm.dof[(nd.name, "u")] for nd in structure.nodes})
+        held = set(fm.bearing_dofs[:, 1].tolist())
+        o = [i for i in range(fm.ndof) if i not in set(hdofs) and i not in held]
+        Tg = np.zeros((fm.ndof, len(hdofs)))
+        Tg[hdofs, np.arange(len(hdofs))] = 1.0
+        Tg[o] = -np.linalg.solve(fm.K[np.ix_(o, o)], fm.K[np.ix_(o, hdofs)])
+        Kh = Tg.T @ fm.K @ Tg
+        Mh = Tg.T @ fm.M @ Tg
+        bh = np.array([hdofs.index(int(d)) for d in fm.bearing_dofs[:, 0]], dtype=np.int64)
+        Tc, omega, C = _craig_bampton(0.5 * (Kh + Kh.T), 0.5 * (Mh + Mh.T), bh, None, None,
+                                      structure.xi)
+        T = Tg @ Tc
+        bdof = np.stack([np.arange(nb), -np.ones(nb, dtype=np.int64)], axis=1)
+        r_x = np.zeros(T.shape[1])
+        r_x[:nb] = 1.0
+        r_z = np.zeros(T.shape[1])
+    Mr = T.T @ fm.M @ T
+    Kr = T.T @ fm.K @ T
+    Mr = 0.5 * (Mr + Mr.T)
+    Kr = 0.5 * (Kr + Kr.T)
+    # the interface's rigid translations are the frame's (a check of the reduction)
+    if not np.allclose(T @ r_x, fm.r_x, atol=1e-8) or \
+            (model == "exact" and not np.allclose(T @ r_z, fm.r_z, atol=1e-8)):
+        raise AssertionError("reduced basis does not carry the rigid translations")
+    xi0 = np.zeros(T.shape[1])
+    if model == "exact":
+        # static gravity state of the reduced model: bearings held horizontally, on k_v
+        Ks = Kr.copy()
+        for bi, brg in enumerate(structure.bearings):
+            Ks[bdof[bi, 1], bdof[bi, 1]] += brg.kv
+        F = -Mr @ r_z * G
+        fr = np.array([i for i in range(T.shape[1]) if i not in set(bdof[:, 0].tolist())])
+        xi0[fr] = np.linalg.solve(Ks[np.ix_(fr, fr)], F[fr])
+    return ReducedFrame(model=model, T=T, M=Mr, K=Kr, C=C, r_x=r_x, r_z=r_z, bdof=bdof,
+                        omega=omega, frame=fm, static=static, xi0=xi0)
+
+
+@dataclasses.dataclass(frozen=True)
+class FrameResult:
+    """Result of :func:`simulate_frame`. SI units; ``n`` output samples, ``nb`` bearings.
+
+    Attributes
+    ----------
+    result : SimulationResult
+        The shared schema: its per-bearing fields (ub, vb, N, f, f_mu, f_pend, phase) hold
+        **bearing 1's** quantities, ``V`` the **global** base shear (the sum of the column base
+        shears), ``u`` the roof's horizontal displacement relative to bearing 1 (x; y, z zero);
+        its ``peaks`` are global: ub the largest over the bearings, V over the superstructure's
+        weight m_s g (m_s the mass above the isolation level), f and N each bearing's over its
+        own static load W_i (the largest, the smallest for N_min), uplift_s the time with any
+        bearing in flight.
+    bearing_names : tuple of str
+    ub_x, ub_z : (n x nb) arrays [m]
+        Bearing nodes' displacement relative to the ground (z includes the dish's rise and the
+        gap's penetration; it is 0 at the dish's lowest point without load).
+    N : (n x nb) array [N]
+        Normal contact force (0 in flight).
+    f : (n x nb) array [N]
+        Horizontal isolator force, the force the bearing resists with (eq. 3 / eq. 2).
+    f_mu : (n x nb) array [N]
+        Tangential friction force on the node along the dish's tangent.
+    phase : (n x nb) int array
+        :class:`fps_mj.results.Phase` codes.
+    floor_names : tuple of str
+    floor_u : (n x nfloor) array [m]
+        Floors' horizontal displacement relative to the ground.
+    floor_acc : (n x nfloor) array [m/s^2]
+        Floors' absolute horizontal acceleration (relative + ground).
+    column_names : tuple of str
+        The columns standing on the bearings.
+    column_shear : (n x ncol) array [N]
+        Their base shear: the horizontal force of the bearing node on the column (elastic end
+        force K_e u_e, gravity thrust included).
+    column_dead_load : (ncol,) array [N]
+        Their axial force under gravity (static analysis).
+    W : (nb,) array [N]
+        Each bearing's static load.
+    bearings : list of dict
+        Per bearing: ``name, W_N, ub_max_m, N_max_over_W, N_min_over_W, uplift_s,
+        f_max_over_W``.
+    peaks : dict
+        Global extras: ``N_max_over_W`` (over all bearings), ``uplift_s`` (any bearing in
+        flight), ``uplift_total_s`` (summed over the bearings), ``column_shear_max_N``,
+        ``column_shear_max_over_dead_load`` (the largest column's own ratio),
+        ``base_shear_max_N``.
+    events : list of dict
+        ``{"t", "kind", "bearing", "N_after"}``.
+    reduced : ReducedFrame
+    """
+
+    result: SimulationResult
+    bearing_names: tuple
+    ub_x: np.ndarray
+    ub_z: np.ndarray
+    N: np.ndarray
+    f: np.ndarray
+    f_mu: np.ndarray
+    phase: np.ndarray
+    floor_names: tuple
+    floor_u: np.ndarray
+    floor_acc: np.ndarray
+    column_names: tuple
+    column_shear: np.ndarray
+    column_dead_load: np.ndarray
+    W: np.ndarray
+    bearings: list
+    peaks: dict
+    events: list
+    reduced: ReducedFrame
+
+    @property
+    def success(self) -> bool:
+        return self.result.success
+
+    def columns(self) -> dict:
+        """The per-bearing, per-floor and per-column time histories by name:
+        ``ub_x_<b>, ub_z_<b>, N_<b>, f_<b>, phase_<b>, u_<floor>, a_<floor>, Vc_<column>``."""
+        out = {"t": self.result.t}
+        for k, nm in enumerate(self.bearing_names):
+            out[f"ub_x_{nm}"] = self.ub_x[:, k]
+            out[f"ub_z_{nm}"] = self.ub_z[:, k]
+            out[f"N_{nm}"] = self.N[:, k]
+            out[f"f_{nm}"] = self.f[:, k]
+            out[f"phase_{nm}"] = self.phase[:, k]
+        for k, nm in enumerate(self.floor_names):
+            out[f"u_{nm}"] = self.floor_u[:, k]
+            out[f"a_{nm}"] = self.floor_acc[:, k]
+        for k, nm in enumerate(self.column_names):
+            out[f"Vc_{nm}"] = self.column_shear[:, k]
+        return out
+
+
+def _column_rows(fm: FrameModel, T: np.ndarray):
+    """Rows mapping xi to the base shear of each column on a bearing, and its dead load."""
+    names, rows, dead = [], [], []
+    static = fm.gravity()
+    bnodes = {b.node for b in fm.structure.bearings}
+    for el, kl, ml, Te, idx in fm._elem:
+        if el.kind != "column":
+            continue
+        end = 0 if el.i in bnodes else (3 if el.j in bnodes else -1)
+        if end < 0:
+            continue
+        kg = Te.T @ kl @ Te  # global end forces from global end displacements
+        row = np.zeros(fm.ndof)
+        for p, i in enumerate(idx):
+            if i >= 0:
+                row[i] += kg[end, p]
+        names.append(el.name)
+        rows.append(row @ T)
+        dead.append(abs(static.member_forces[el.name][end]))
+    return tuple(names), np.array(rows).reshape(len(rows), T.shape[1]), np.array(dead)
+
+
+def _check_motion(motion):
+    accel = np.asarray(getattr(motion, "accel", None), dtype=float)
+    if accel.ndim != 2 or accel.shape[1] != 3 or accel.shape[0] < 2:
+        raise InputError(f"motion.accel must be (n x 3) with n >= 2, got {accel.shape}",
+                         argument="motion", value=accel.shape)
+    if not np.all(np.isfinite(accel)):
+        raise InputError("motion.accel holds NaN or inf samples", argument="motion")
+    if not motion.dt > 0:
+        raise InputError(f"motion.dt must be > 0 [s], got {motion.dt!r}", argument="motion",
+                         value=motion.dt)
+    return accel
+
+
+def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
+                   ub0: float = 0.0, output_dt: float = 0.005,
+                   settings: FrameSettings | None = None,
+                   reduced: ReducedFrame | None = None) -> FrameResult:
+    """Simulate a frame on FPS bearings under the x and z ground motion (y is ignored).
+
+    Parameters
+    ----------
+    structure : FrameStructure
+    motion : fps_mj.ground_motion.GroundMotion
+        ``accel`` (m x 3) [m/s^2] at ``dt`` [s]; the planar frame uses x and z (z only in the
+        exact model).
+    model : {"exact", "approximate"}
+    ub0 : float
+        Initial horizontal displacement of the whole building on its bearings [m], from
+        rest (every bearing at the same plan position on its dish, statically loaded).
+    output_dt : float
+        Output interval [s]; peaks are taken at every internal step and event.
+    settings : FrameSettings, optional
+    reduced : ReducedFrame, optional
+        A reduction already built by :func:`reduce_frame` with the same model and settings.
+
+    Returns
+    -------
+    FrameResult
+        Its ``result.status`` is FAILED with a message when the integration failed (peaks
+        NaN); never an exception for a numerical failure.
+    """
+    settings = settings or FrameSettings()
+    if model not in MODELS:
+        raise InputError(f"model must be one of {', '.join(MODELS)}, got {model!r}",
+                         argument="model", value=model)
+    if not (isinstance(output_dt, (int, float)) and output_dt > 0 and math.isfinite(output_dt)):
+        raise InputError(f"output_dt must be > 0 [s], got {output_dt!r}", argument="output_dt",
+                         value=output_dt)
+    Rmin = min(b.R for b in structure.bearings)
+    if not (isinstance(ub0, (int, float)) and math.isfinite(ub0) and abs(ub0) < 0.9 * Rmin):
+        raise InputError(f"ub0 must be finite and well inside the dishes (|ub0| < 0.9 R = "
+                         f"{0.9 * Rmin:g} m), got {ub0!r}", argument="ub0", value=ub0)
+    accel = _check_motion(motion)
+    t0 = time.perf_counter()
+    red = reduced if reduced is not None else reduce_frame(structure, model=model,
+                                                           settings=settings)
+    fm = red.frame
+    nb = len(structure.bearings)
+    n = red.n
+    W = red.static.N.copy()
+    bp = np.zeros((nb, fk.NBP))
+    for i, b in enumerate(structure.bearings):
+        bp[i] = (b.R, b.mu, b.kv, b.cv(W[i] / G), W[i])
+    Minv = np.linalg.inv(red.M)
+    mats = np.ascontiguousarray(np.stack([Minv, Minv @ red.K, Minv @ red.C, red.K, red.C,
+                                          red.M]))
+    cdiag = np.diag(red.C).copy()
+    if not np.allclose(red.C, np.diag(cdiag), atol=1e-12 * max(1.0, np.abs(cdiag).max())):
+        raise AssertionError("the reduced damping matrix must be diagonal")
+    ni = red.bdof.shape[0] * (2 if model == "exact" else 1)
+    kdiag = np.diag(red.K).copy()
+    Kblk = red.K.copy()
+    Kblk[:ni, :ni] = 0.0
+    Kblk[np.arange(ni, n), np.arange(ni, n)] = 0.0
+    if np.abs(Kblk).max() > 1e-9 * np.abs(red.K).max():
+        raise AssertionError("the reduced stiffness must be block diagonal (Craig-Bampton)")
+    vecs = np.ascontiguousarray(np.stack([red.M @ red.r_x, red.M @ red.r_z, red.r_x,
+                                          red.r_z, cdiag, kdiag]))
+    code = fk.MODEL_EXACT if model == "exact" else fk.MODEL_APPROX
+    # initial state: at rest, the static gravity state shifted rigidly to ub0 on the dishes
+    m = 2 * n + 4
+    y0 = np.zeros(m)
+    y0[:n] = red.xi0
+    if ub0 != 0.0:
+        if model == "exact":
+            # the static state shifted rigidly by (ub0, R - sqrt(R^2 - ub0^2)): each gap's
+            # penetration becomes its static one times cos(theta), i.e. the normal component of
+            # the weight, to O(delta^2); the frame keeps its static deformation
+            R0 = structure.bearings[0].R
+            y0[:n] += red.r_x * ub0 + red.r_z * (R0 - math.sqrt(R0**2 - ub0**2))
+        else:
+            y0[:n] = red.r_x * ub0
+    ph0 = np.zeros(nb, dtype=np.int64)
+    sd0 = np.ones(nb)
+    dt_rec = float(motion.dt)
+    t_end = (accel.shape[0] - 1) * dt_rec
+    n_out = int(math.floor(t_end / output_dt + 1e-9)) + 1
+    t_out = np.arange(n_out) * output_dt
+    dy = np.zeros(m)
+    db = np.zeros((nb, fk.NDB))
+    dg = np.zeros(fk.NDG)
+    for i in range(nb):
+        fk._contact_phase(i, 0.0, y0, ph0, sd0, code, mats, vecs, red.bdof, bp, accel, dt_rec,
+                          G, dy, db, dg)
+    col_names, scol, dead = _column_rows(fm, red.T)
+    # tolerances: rtol times the scale of each state component
+    L = 0.01 * Rmin
+    scales = np.full(m, L)
+    if model == "exact":
+        dls = np.array([W[i] / b.kv for i, b in enumerate(structure.bearings)])
+        for i in range(nb):
+            scales[red.bdof[i, 1]] = 0.1 * dls[i]
+            scales[n + red.bdof[i, 1]] = dls[i]
+    Wt = float(np.sum(W))
+    scales[2 * n:] = Wt * L
+    atol = settings.rtol * scales
+    align = bool(np.any(accel != 0.0))
+    t_setup = time.perf_counter() - t0
+    wall0 = time.perf_counter()
+    (status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b, ev_N,
+     counters) = fk.integrate(code, mats, vecs, red.bdof, bp, accel, dt_rec, G, t_end, y0, ph0,
+                              sd0, t_out, settings.rtol, atol, settings.h_max,
+                              settings.max_steps, settings.max_events, align, scol)
+    wall = time.perf_counter() - wall0
+    return _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, mats,
+                 vecs, bp, status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b,
+                 ev_N, counters, col_names, scol, dead, W, wall, t_setup, ub0, output_dt)
+
+
+def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, mats, vecs, bp,
+          status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b, ev_N, counters,
+          col_names, scol, dead, W, wall, t_setup, ub0, output_dt):
+    fm = red.frame
+    n = red.n
+    nb = len(structure.bearings)
+    n_out = t_out.shape[0]
+    ok = status == fk.OK and Y.shape[0] == n_out
+    message = fk.STATUS_MESSAGES[status]
+    if status != fk.OK:
+        message = f"frame reference solver failed at t = {t_reached:.6g} s: {message}"
+    elif not ok:
+        message = "frame reference solver stopped before the end of the record"
+    nn = Y.shape[0]
+    tt = t_out[:nn]
+    exact = model == "exact"
+    ub_x = DB[:, :, fk.DB_UX]
+    ub_z = DB[:, :, fk.DB_UZ] if exact else np.zeros((nn, nb))
+    N = np.where(P == fk.FLIGHT, 0.0, DB[:, :, fk.DB_N])
+    f = DB[:, :, fk.DB_F]
+    f_mu = DB[:, :, fk.DB_FMU]
+    # bearing velocities
+    vb_x = Y[:, n + red.bdof[:, 0]]
+    vb_z = Y[:, n + red.bdof[:, 1]] if exact else np.zeros((nn, nb))
+    # floors
+    floors = sorted(fm.floor_dof.items(), key=lambda kv: kv[1])
+    floor_names = tuple(k for k, _ in floors)
+    fd = [d for _, d in floors]
+    floor_u = Y[:, :n] @ red.T[fd].T
+    ag_x = np.interp(tt, np.arange(accel.shape[0]) * dt_rec, accel[:, 0])
+    floor_acc = A @ red.T[fd].T + ag_x[:, None]
+    col_shear = Y[:, :n] @ scol.T
+    V = col_shear.sum(axis=1)
+    roof = floor_u[:, -1] if floor_u.shape[1] else np.zeros(nn)
+
+    # energy (PHYSICS.md §7)
+    energy = {k: float("nan") for k in ("input", "kinetic", "potential", "friction",
+                                        "viscous", "impact", "residual", "relative_residual")}
+    if ok and nn:
+        code = fk.MODEL_EXACT if exact else fk.MODEL_APPROX
+        k0, p0 = fk.energies(y0, ph0, sd0, code, mats, vecs, red.bdof, bp, accel, dt_rec, G,
+                             0.0)
+        k1, p1 = fk.energies(Y[-1], P[-1].copy(), np.ones(nb), code, mats, vecs, red.bdof, bp,
+                             accel, dt_rec, G, float(tt[-1]))
+        e_in, fric, visc, gap = (float(v) for v in Y[-1, 2 * n:2 * n + 4])
+        kin = k1 - k0
+        pot = p1 - p0
+        res = e_in - (kin + pot + fric + visc + gap)
+        scale = max(abs(e_in), fric + visc + gap, 1e-300)
+        energy = {"input": e_in, "kinetic": kin, "potential": pot, "friction": fric,
+                  "viscous": visc, "impact": gap, "residual": res,
+                  "relative_residual": res / scale}
+
+    base_mass = sum(float(fm.M[d] @ fm.r_x) for d in fm.bearing_dofs[:, 0])
+    m_s = fm.total_mass - base_mass
+    names = tuple(b.name for b in structure.bearings)
+    bearings = []
+    for i, nm in enumerate(names):
+        bearings.append({
+            "name": nm, "W_N": float(W[i]), "ub_max_m": float(pb[i, fk.PB_UB]),
+            "N_max_over_W": float(pb[i, fk.PB_NMAX] / W[i]),
+            "N_min_over_W": float(pb[i, fk.PB_NMIN] / W[i]),
+            "uplift_s": float(pb[i, fk.PB_UPLIFT]),
+            "f_max_over_W": float(pb[i, fk.PB_F] / W[i]),
+        })
+    cs_ratio = pc / np.where(dead > 0, dead, np.inf)
+    extra = {
+        "N_max_over_W": max(b["N_max_over_W"] for b in bearings),
+        "uplift_s": float(pg[1]),
+        "uplift_total_s": float(pb[:, fk.PB_UPLIFT].sum()),
+        "column_shear_max_N": float(pc.max()) if pc.size else 0.0,
+        "column_shear_max_over_dead_load": float(cs_ratio.max()) if pc.size else 0.0,
+        "base_shear_max_N": float(pg[0]),
+    }
+    peaks = {
+        "ub_max_m": float(pb[:, fk.PB_UB].max()),
+        "ubx_max_m": float(pb[:, fk.PB_UB].max()),
+        "V_max_over_msg": float(pg[0] / (m_s * G)),
+        "f_max_over_W": max(b["f_max_over_W"] for b in bearings),
+        "N_max_over_W": extra["N_max_over_W"],
+        "N_min_over_W": min(b["N_min_over_W"] for b in bearings),
+        "uplift_s": extra["uplift_s"],
+    }
+    assert set(peaks) == set(PEAK_KEYS)
+    if not ok:
+        peaks = {k: float("nan") for k in peaks}
+        extra = {k: float("nan") for k in extra}
+        for b in bearings:
+            for k in list(b):
+                if k not in ("name", "W_N"):
+                    b[k] = float("nan")
+    events = [{"t": float(t), "kind": EVENT_NAMES[k], "bearing": names[b], "N_after": float(nv)}
+              for t, k, b, nv in zip(ev_t, ev_kind, ev_b, ev_N)]
+    params = {"structure": structure.name, "model": model, "ub0": ub0,
+              "output_dt": output_dt, "record_dt": dt_rec,
+              "duration": (accel.shape[0] - 1) * dt_rec, "n_generalised": n,
+              "n_ritz": int(len(red.omega)),
+              "ritz_f_max_hz": float(red.omega.max() / 2 / math.pi) if len(red.omega) else 0.0,
+              "W_total": float(W.sum()), "m_s": m_s, "m_base": base_mass,
+              **{f"solver_{k}": v for k, v in dataclasses.asdict(settings).items()},
+              "solver_steps": int(counters[0]), "solver_rejected": int(counters[1]),
+              "setup_s": t_setup,
+              "solver": "Craig-Bampton reduction + Dormand-Prince 5(4), event-located "
+                        "stick/slip/flight per bearing"}
+    zeros = np.zeros(nn)
+    result = SimulationResult(
+        t=tt, ub=np.stack([ub_x[:, 0], zeros, ub_z[:, 0]], axis=1),
+        vb=np.stack([vb_x[:, 0], zeros, vb_z[:, 0]], axis=1),
+        u=np.stack([roof - ub_x[:, 0], zeros, zeros], axis=1), N=N[:, 0].copy(),
+        f=np.stack([f[:, 0], zeros], axis=1),
+        f_mu=np.stack([f_mu[:, 0], zeros, zeros], axis=1),
+        f_pend=np.stack([f[:, 0] + f_mu[:, 0], zeros], axis=1),
+        V=np.stack([V, zeros], axis=1), phase=P[:, 0].copy(), peaks=peaks, energy=energy,
+        status=Status.SUCCESS if ok else Status.FAILED, message=message,
+        engine="reference", case=f"frame-{model}", params=params, warnings=[], wall_s=wall,
+        events=[{**e} for e in events])
+    return FrameResult(
+        result=result, bearing_names=names, ub_x=ub_x, ub_z=ub_z, N=N, f=f, f_mu=f_mu,
+        phase=P, floor_names=floor_names, floor_u=floor_u, floor_acc=floor_acc,
+        column_names=col_names, column_shear=col_shear, column_dead_load=dead, W=W,
+        bearings=bearings, peaks=extra, events=events, reduced=red)
