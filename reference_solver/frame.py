@@ -42,7 +42,7 @@ import time
 import numpy as np
 
 from fps_mj.core.errors import InputError
-from fps_mj.core.frame import G, FrameModel, FrameStructure, StaticResult
+from fps_mj.core.frame import G, FrameModel, FrameStructure, StaticResult, _geig
 from fps_mj.results import PEAK_KEYS, SimulationResult, Status
 
 from . import frame_kernel as fk
@@ -162,11 +162,8 @@ def _craig_bampton(K, M, b, f_cut, residual_loads, xi_damp):
     Kff = K[np.ix_(f, f)]
     Mff = M[np.ix_(f, f)]
     Psi = -np.linalg.solve(Kff, K[np.ix_(f, b)])
-    Lc = np.linalg.cholesky(Mff)
-    Li = np.linalg.inv(Lc)
-    w2, Yv = np.linalg.eigh(Li @ Kff @ Li.T)
+    w2, Phi = _geig(Kff, Mff)  # massless DOFs (lumped mass) condensed statically
     w = np.sqrt(np.maximum(w2, 0.0))
-    Phi = Li.T @ Yv
     if f_cut is not None:
         sel = w <= 2 * math.pi * f_cut
         basis = Phi[:, sel]

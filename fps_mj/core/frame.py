@@ -431,8 +431,23 @@ def _rotation(c, s):
 
 
 def _geig(K, M):
-    """Generalised symmetric eigenproblem K phi = w^2 M phi (M positive definite), by
-    Cholesky: eigenvalues ascending, M-orthonormal eigenvectors."""
+    """Generalised symmetric eigenproblem K phi = w^2 M phi: eigenvalues ascending,
+    M-orthonormal eigenvectors (ndof x nmodes).
+
+    DOFs without mass (rows of M all zero: the rotations of a lumped-mass model) follow the
+    others statically; they are condensed out first (exact for massless DOFs), so there are
+    as many modes as DOFs with mass."""
+    massless = np.all(M == 0.0, axis=1)
+    if massless.any():
+        m = np.flatnonzero(~massless)
+        z = np.flatnonzero(massless)
+        X = -np.linalg.solve(K[np.ix_(z, z)], K[np.ix_(z, m)])
+        Kc = K[np.ix_(m, m)] + K[np.ix_(m, z)] @ X
+        w2, ph = _geig(0.5 * (Kc + Kc.T), M[np.ix_(m, m)])
+        full = np.zeros((K.shape[0], ph.shape[1]))
+        full[m] = ph
+        full[z] = X @ ph
+        return w2, full
     Lc = np.linalg.cholesky(M)
     Li = np.linalg.inv(Lc)
     A = Li @ K @ Li.T
@@ -610,7 +625,7 @@ class FrameModel:
         M-orthonormal, zero on the held DOFs)."""
         f = self.free_dofs(support)
         w2, phi = _geig(self.K[np.ix_(f, f)], self.M[np.ix_(f, f)])
-        full = np.zeros((self.ndof, len(f)))
+        full = np.zeros((self.ndof, phi.shape[1]))
         full[f] = phi
         return np.sqrt(np.maximum(w2, 0.0)), full
 
