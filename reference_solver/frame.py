@@ -517,7 +517,7 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
     exact = model == "exact"
     ub_x = DB[:, :, fk.DB_UX]
     ub_z = DB[:, :, fk.DB_UZ] if exact else np.zeros((nn, nb))
-    N = np.where(P == fk.FLIGHT, 0.0, DB[:, :, fk.DB_N])
+    N = np.where(P == fk.FLIGHT, 0.0, np.maximum(DB[:, :, fk.DB_N], 0.0))
     f = DB[:, :, fk.DB_F]
     f_mu = DB[:, :, fk.DB_FMU]
     # bearing velocities

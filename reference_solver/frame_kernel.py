@@ -428,7 +428,9 @@ def _update_peaks(pb, pc, pg, db, ph, y, scol):
     nb = db.shape[0]
     for i in range(nb):
         pb[i, PB_UB] = max(pb[i, PB_UB], abs(db[i, DB_UX]))
-        N = db[i, DB_N] if ph[i] != FLIGHT else 0.0
+        # N = max(0, kv delta + cv delta'): at a located liftoff it is zero to the event's
+        # resolution (a negative remainder of O(1e-7 W) is that resolution, not a tension)
+        N = max(db[i, DB_N], 0.0) if ph[i] != FLIGHT else 0.0
         pb[i, PB_NMAX] = max(pb[i, PB_NMAX], N)
         pb[i, PB_NMIN] = min(pb[i, PB_NMIN], N)
         pb[i, PB_F] = max(pb[i, PB_F], abs(db[i, DB_F]))
