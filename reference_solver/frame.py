@@ -15,17 +15,25 @@ The paper's four-storey frame (Almazán, de la Llera & Inaudi 1998, Fig. 2b, Fig
 Stick <-> slip, liftoff and impact are located events per bearing
 (:mod:`reference_solver.frame_kernel`).
 
-**Integration.** The frame's local modes (column axial and joint rotation modes up to ~300 Hz,
-the base nodes on their contact springs up to ~600 Hz) make the full model stiff for an
-explicit integrator, while the response that matters lies below ~50 Hz (the contact bounce
-sqrt(g / 0.1 mm) = 50 Hz, the vertical mode 18 Hz). The superstructure is therefore reduced by
-Craig-Bampton: the bearing nodes' (u, v) stay physical DOFs (their static constraint modes
-carry the frame quasi-statically), and the modes of the superstructure on held bearings (the
-fixed interface, the supports of T0) are kept up to ``FrameSettings.f_cut``, plus the static
-responses to the x and z inertial loads (residual vectors: the static gravity state and the
-quasi-static response to ground motion are then exact whatever the cut). The reduced system is
-integrated by the same event-located Dormand-Prince 5(4) as the single-storey solver; the
-convergence with the cut and the tolerance is tested (tests/test_reference_frame.py).
+**Integration.** The superstructure is written in Craig-Bampton coordinates: the bearing
+nodes' (u, v) stay physical DOFs (their static constraint modes carry the frame
+quasi-statically) and the rest are the modes of the superstructure on held bearings (the fixed
+interface, the supports of T0). By default every mode is kept (``FrameSettings.f_cut = None``):
+the change of coordinates is then exact, and it makes the damping diagonal and the stiffness
+block-diagonal, which the kernel exploits. The reduced system is integrated by the same
+event-located, adaptive Dormand-Prince 5(4) as the single-storey solver. Why explicit: with
+nodes at the joints (all vertical and rotational DOFs kept), the highest frequency of the frame
+on its gap springs is 339 Hz with foundation beams and 754 Hz without (the bare column base,
+0.6 t of consistent column mass, on k_v and the column's axial stiffness). Dormand-Prince is
+stable up to h omega ~ 3.3, i.e. h = 1.5 ms and 0.7 ms, while the step that rtol = 1e-6 asks
+for averages 0.74 ms and 0.49 ms over Corralitos: the stiffness costs nothing with foundation
+beams and at most a factor 1.4 without, and an implicit scheme would have to locate the same
+events at no smaller a step. A modal cut cannot remove the stiff part, which is the interface
+itself (at 100 Hz + residual vectors the highest frequency only drops from 754 to 672 Hz), so it
+is an option (``f_cut`` [Hz], with the static responses to the x and z inertial loads added as
+residual vectors so that the gravity state stays exact) whose convergence is tested, not the
+default. Convergence (tests/test_reference_frame.py): rtol 1e-6 -> 1e-7 changes peak N and
+column shear by < 1e-5; the 100 Hz cut changes them by 0.07 % and 0.3 %.
 
 **Damping.** Constant modal damping xi on every retained mode of the superstructure on held
 bearings (``C = diag(2 xi omega_k m_k)`` in those coordinates), none on the interface's
