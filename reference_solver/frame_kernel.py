@@ -32,7 +32,6 @@ import math
 import numpy as np
 from numba import njit
 
-from .equations import ground_accel
 
 STICK, SLIP, FLIGHT = 0, 1, 2
 MODEL_EXACT, MODEL_APPROX = 0, 1
@@ -77,10 +76,27 @@ _E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525,
 
 
 @njit(cache=True)
-def _solve_small(S, b, k):
-    """Solve the k x k system S x = b (Gaussian elimination, partial pivoting)."""
-    A = S[:k, :k].copy()
-    x = b[:k].copy()
+def _ground_xz(t, ag, dt):
+    """Ground acceleration x and z [m/s^2] at t: the record ``ag`` (m x 3) interpolated
+    linearly between samples ``dt`` [s] apart, zero outside it (as
+    :func:`reference_solver.equations.ground_accel`)."""
+    n = ag.shape[0]
+    x = t / dt
+    i = int(math.floor(x))
+    if i < 0 or i > n - 1:
+        return 0.0, 0.0
+    if i == n - 1:
+        if x - i <= 1e-9:
+            return ag[n - 1, 0], ag[n - 1, 2]
+        return 0.0, 0.0
+    w = x - i
+    return (1.0 - w) * ag[i, 0] + w * ag[i + 1, 0], (1.0 - w) * ag[i, 2] + w * ag[i + 1, 2]
+
+
+@njit(cache=True)
+def _solve_small(A, x, k):
+    """Solve the k x k system A y = x in place (Gaussian elimination, partial pivoting);
+    returns x, overwritten by y (A is destroyed)."""
     for c in range(k):
         p = c
         for r in range(c + 1, k):
@@ -124,16 +140,16 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
     rx = vecs[2]
     rz = vecs[3]
     nb = bdof.shape[0]
-    a = ground_accel(t, ag, dt_rec)
-    agx = a[0]
-    agz = a[2]
+    agx, agz = _ground_xz(t, ag, dt_rec)
     exact = model == MODEL_EXACT
     if not exact:
         agz = 0.0
     gz = g if exact else 0.0
     for i in range(2 * n + 4):
         dy[i] = 0.0
-    acc = np.empty(n)
+    # one work array per call: acc, F (n each), t_x, t_z, rhs, stuck (nb each), S (nb x nb), b
+    wk = np.empty(2 * n + 5 * nb + nb * nb)
+    acc = wk[:n]
     # superstructure: xi'' = M^-1 (F_b - K xi - C xi') - r_x a_gx - r_z (a_gz + g).
     # K is block diagonal (the interface's condensed stiffness, then the Ritz coordinates'
     # diagonal), C diagonal on the Ritz coordinates only (Craig-Bampton)
@@ -141,7 +157,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
     Kr = mats[3]
     kd = vecs[5]
     cd = vecs[4]
-    F = np.empty(n)
+    F = wk[n:2 * n]
     for r in range(ni):
         s = 0.0
         for c in range(ni):
@@ -149,10 +165,11 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
         F[r] = s
     for r in range(ni, n):
         F[r] = -kd[r] * y[r] - cd[r] * y[n + r]
-    tx = np.zeros(nb)
-    tz = np.zeros(nb)
-    rhs_c = np.zeros(nb)
-    stuck = np.empty(nb, dtype=np.int64)
+    o = 2 * n
+    tx = wk[o:o + nb]
+    tz = wk[o + nb:o + 2 * nb]
+    rhs_c = wk[o + 2 * nb:o + 3 * nb]
+    stuckf = wk[o + 3 * nb:o + 4 * nb]  # indices of the stuck bearings, as floats
     k = 0
     p_fric = 0.0
     p_gap = 0.0
@@ -216,7 +233,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
                 tz[k] = ttz
                 # d/dt (t . q') = t . q'' + t' . q' = 0, t' . q' = -vt dld / rho
                 rhs_c[k] = vt * dld / rho
-                stuck[k] = i
+                stuckf[k] = i
                 k += 1
         else:
             u = y[iu]
@@ -240,7 +257,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
                 tx[k] = 1.0
                 tz[k] = 0.0
                 rhs_c[k] = 0.0
-                stuck[k] = i
+                stuckf[k] = i
                 k += 1
     for r in range(n):
         s = -rx[r] * agx - rz[r] * (agz + gz)
@@ -249,10 +266,10 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
         acc[r] = s
     # stuck bearings: (G M^-1 G^T) lambda = rhs - G acc  (G_i = t_i^T B_i)
     if k > 0:
-        S = np.empty((k, k))
-        b = np.empty(k)
+        S = wk[o + 5 * nb:o + 5 * nb + k * k].reshape((k, k))
+        b = wk[o + 4 * nb:o + 4 * nb + k]
         for p in range(k):
-            ip = stuck[p]
+            ip = int(stuckf[p])
             iu = bdof[ip, 0]
             iv = bdof[ip, 1]
             ga = tx[p] * acc[iu]
@@ -260,7 +277,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
                 ga += tz[p] * acc[iv]
             b[p] = rhs_c[p] - ga
             for q in range(k):
-                jq = stuck[q]
+                jq = int(stuckf[q])
                 ju = bdof[jq, 0]
                 jv = bdof[jq, 1]
                 s = tx[p] * Minv[iu, ju] * tx[q]
@@ -270,7 +287,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
                 S[p, q] = s
         lam = _solve_small(S, b, k)
         for p in range(k):
-            ip = stuck[p]
+            ip = int(stuckf[p])
             ju = bdof[ip, 0]
             jv = bdof[ip, 1]
             for r in range(n):
