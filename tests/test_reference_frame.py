@@ -22,6 +22,14 @@ def corralitos():
 
 
 @pytest.fixture(scope="module")
+def pacoima_runs():
+    # Pacoima (San Fernando 1971) x+z: the built-in record that lifts the outer bearings
+    m = gm.load_record("pacoima", components="xz")
+    return m, {name: simulate_frame(fm.load_frame(name), m, model="exact")
+               for name in fm.BUILTIN_FRAMES}
+
+
+@pytest.fixture(scope="module")
 def exact_runs(corralitos):
     return {name: simulate_frame(fm.load_frame(name), corralitos, model="exact")
             for name in fm.BUILTIN_FRAMES}
@@ -108,6 +116,29 @@ def test_energy_balance_over_corralitos(exact_runs, corralitos):
         assert e["friction"] > 0.5 * e["input"]
 
 
+def test_energy_balance_with_uplift_and_impacts(pacoima_runs):
+    # the same 0.1 % with liftoffs and impacts (the spring energy cut at liftoff and the gap
+    # dashpot count as impact dissipation); measured < 1e-8
+    _, runs = pacoima_runs
+    for name, r in runs.items():
+        assert r.success, name
+        assert r.result.peaks["uplift_s"] > 0.1
+        e = r.result.energy
+        assert e["impact"] > 0
+        assert abs(e["relative_residual"]) < 1e-3, (name, e)
+
+
+def test_uplift_under_a_record_is_under_the_outer_columns(pacoima_runs):
+    # the paper: "uplift occurs in isolators under columns 1 and 3"
+    _, runs = pacoima_runs
+    for name, r in runs.items():
+        up = {b["name"]: b["uplift_s"] for b in r.bearings}
+        assert up["1"] > 0.1 and up["3"] > 0.1
+        assert up["2"] < 0.1 * min(up["1"], up["3"])
+        # the impacts raise N above twice the static load (paper: 2-3.7 and 2.2-5.8)
+        assert r.peaks["N_max_over_W"] > 2
+
+
 def test_exact_model_outputs(exact_runs):
     for name, r in exact_runs.items():
         res = r.result
@@ -142,14 +173,16 @@ def test_reduced_static_state_is_the_static_analysis_whatever_the_cut():
         assert N.sum() == pytest.approx(fm.FrameModel(s).total_mass * G, rel=1e-9)
 
 
-def test_convergence_in_the_tolerance(exact_runs, corralitos):
-    # issue 10: tightening the tolerance 10x changes peak N and column shear by < 0.5 %
-    # (measured: < 1e-5)
+def test_convergence_in_the_tolerance(pacoima_runs):
+    # issue 10: tightening the tolerance 10x changes peak N and column shear by < 0.5 %;
+    # on a record with uplift and impacts (measured: < 1e-4)
+    m, runs = pacoima_runs
     name = "frame4-nofb"
-    tight = simulate_frame(fm.load_frame(name), corralitos, settings=FrameSettings(rtol=1e-7))
-    base = exact_runs[name]
+    tight = simulate_frame(fm.load_frame(name), m, settings=FrameSettings(rtol=1e-7))
+    base = runs[name]
     for a, b in zip(base.bearings, tight.bearings):
         assert a["N_max_over_W"] == pytest.approx(b["N_max_over_W"], rel=5e-3)
+        assert a["uplift_s"] == pytest.approx(b["uplift_s"], rel=5e-3, abs=1e-4)
     assert base.peaks["column_shear_max_N"] == pytest.approx(tight.peaks["column_shear_max_N"],
                                                              rel=5e-3)
     assert base.result.peaks["ub_max_m"] == pytest.approx(tight.result.peaks["ub_max_m"],
