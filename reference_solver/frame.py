@@ -171,6 +171,9 @@ def _craig_bampton(K, M, b, f_cut, residual_loads, xi_damp):
     Mff = M[np.ix_(f, f)]
     Psi = -np.linalg.solve(Kff, K[np.ix_(f, b)])
     w2, Phi = _geig(Kff, Mff)  # massless DOFs (lumped mass) condensed statically
+    if not (np.all(np.isfinite(w2)) and w2[0] > 1e-12 * max(w2[-1], 1e-300)):
+        raise np.linalg.LinAlgError("the superstructure on held bearings has a zero-frequency "
+                                    "mode")
     w = np.sqrt(np.maximum(w2, 0.0))
     if f_cut is not None:
         sel = w <= 2 * math.pi * f_cut
@@ -207,6 +210,15 @@ def reduce_frame(structure: FrameStructure, *, model: str = "exact",
     if model not in MODELS:
         raise InputError(f"model must be one of {', '.join(MODELS)}, got {model!r}",
                          argument="model", value=model)
+    try:
+        return _reduce(structure, model, settings)
+    except np.linalg.LinAlgError as err:
+        raise InputError(f"structure {structure.name!r} is not stable on its bearings (a "
+                         f"mechanism, or a part without mass or stiffness): {err}",
+                         argument="structure", value=structure.name) from None
+
+
+def _reduce(structure, model, settings):
     fm = FrameModel(structure, mass=settings.mass)
     static = fm.gravity()
     nb = len(structure.bearings)
@@ -361,7 +373,7 @@ def _column_rows(fm: FrameModel, T: np.ndarray):
     names, rows, dead = [], [], []
     static = fm.gravity()
     bnodes = {b.node for b in fm.structure.bearings}
-    for el, kl, ml, Te, idx in fm._elem:
+    for el, kl, ml, Te, idx in fm.element_matrices():
         if el.kind != "column":
             continue
         end = 0 if el.i in bnodes else (3 if el.j in bnodes else -1)
@@ -431,6 +443,10 @@ def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
         raise InputError(f"ub0 must be finite and well inside the dishes (|ub0| < 0.9 R = "
                          f"{0.9 * Rmin:g} m), got {ub0!r}", argument="ub0", value=ub0)
     accel = _check_motion(motion)
+    warnings = []
+    if np.any(accel[:, 1] != 0.0):
+        warnings.append("the y component of the ground motion is ignored: the frame is planar "
+                        "(x-z)")
     t0 = time.perf_counter()
     red = reduced if reduced is not None else reduce_frame(structure, model=model,
                                                            settings=settings)
@@ -504,12 +520,13 @@ def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
     wall = time.perf_counter() - wall0
     return _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, mats,
                  vecs, bp, status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b,
-                 ev_N, counters, col_names, scol, dead, W, wall, t_setup, ub0, output_dt)
+                 ev_N, counters, col_names, scol, dead, W, wall, t_setup, ub0, output_dt,
+                 warnings)
 
 
 def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, mats, vecs, bp,
           status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b, ev_N, counters,
-          col_names, scol, dead, W, wall, t_setup, ub0, output_dt):
+          col_names, scol, dead, W, wall, t_setup, ub0, output_dt, warnings):
     fm = red.frame
     n = red.n
     nb = len(structure.bearings)
@@ -621,7 +638,8 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
         f_pend=np.stack([f[:, 0] + f_mu[:, 0], zeros], axis=1),
         V=np.stack([V, zeros], axis=1), phase=P[:, 0].copy(), peaks=peaks, energy=energy,
         status=Status.SUCCESS if ok else Status.FAILED, message=message,
-        engine="reference", case=f"frame-{model}", params=params, warnings=[], wall_s=wall,
+        engine="reference", case=f"frame-{model}", params=params, warnings=list(warnings),
+        wall_s=wall,
         events=[{**e} for e in events])
     return FrameResult(
         result=result, bearing_names=names, ub_x=ub_x, ub_z=ub_z, N=N, f=f, f_mu=f_mu,

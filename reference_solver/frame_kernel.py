@@ -380,7 +380,7 @@ def _contact_phase(i, t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, 
     iu = bdof[i, 0]
     iv = bdof[i, 1]
     if model == MODEL_EXACT:
-        rho = R_ = bp[i, B_R]
+        R_ = bp[i, B_R]
         rxv = y[iu]
         rzv = y[iv] - R_
         rho = math.sqrt(rxv * rxv + rzv * rzv)

@@ -87,7 +87,7 @@ def test_member_forces_are_in_equilibrium_with_the_bearings(model):
     for b, N, H in zip(model.structure.bearings, st.N, st.H):
         # sum of the element end forces at the bearing node (global axes) + reaction = 0
         fx = fz = 0.0
-        for el, kl, ml, T, idx in model._elem:
+        for el, kl, ml, T, idx in model.element_matrices():
             if b.node not in (el.i, el.j):
                 continue
             fg = T.T @ st.member_forces[el.name]

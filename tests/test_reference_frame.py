@@ -251,3 +251,19 @@ def test_bad_arguments_raise_input_error(corralitos):
         simulate_frame(s, corralitos, ub0=2.0)
     with pytest.raises(fm.InputError, match="rtol"):
         FrameSettings(rtol=1.0)
+
+
+def test_y_input_is_ignored_with_a_warning():
+    m = gm.pulse("y", 0.3, 1.0, duration=1.5)
+    r = simulate_frame(fm.load_frame("frame4-fb"), m)
+    assert r.success and any("y component" in w for w in r.result.warnings)
+    assert np.abs(r.ub_x).max() < 1e-12  # nothing moves it in the plane (rounding only)
+
+
+def test_a_mechanism_is_an_input_error():
+    s = one_storey(Structure())
+    # a column on a bearing with its base and its top free to rotate: no lateral stiffness
+    nodes = (fm.Node("B", 0.0, 0.0, mass=2e4), fm.Node("S", 0.0, 3.0, mass=1e5))
+    pinned = fm.FrameStructure(s.name, s.materials, s.sections, nodes, s.elements, s.bearings)
+    with pytest.raises(fm.InputError, match="not stable"):
+        simulate_frame(pinned, gm.free(duration=1.0))

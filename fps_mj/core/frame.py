@@ -574,6 +574,12 @@ class FrameModel:
         self.total_mass = float(self.r_x @ self.M @ self.r_x)
 
     # --- element results ----------------------------------------------------------------
+    def element_matrices(self) -> list:
+        """Per element: ``(Element, k_local (6x6) [N/m, N, N m], m_local (6x6) [kg, kg m,
+        kg m^2], T (6x6) global-to-local rotation, dofs (6,) global DOF of each end DOF
+        (u, v, theta at i, then j; -1 where restrained))``."""
+        return list(self._elem)
+
     def element_end_forces(self, x: np.ndarray, *, with_gravity: bool = True) -> dict:
         """Local end forces of every element [N, N m] for displacements ``x`` ((ndof,) or
         (n x ndof)): ``K_e T u_e`` minus, with ``with_gravity``, the element's work-equivalent
