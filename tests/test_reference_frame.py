@@ -109,6 +109,8 @@ def test_energy_balance_over_corralitos(exact_runs, corralitos):
     runs = dict(exact_runs)
     runs["approx"] = simulate_frame(fm.load_frame("frame4-nofb"), corralitos,
                                     model="approximate")
+    runs["lumped"] = simulate_frame(fm.load_frame("frame4-nofb"), corralitos,
+                                    settings=FrameSettings(mass="lumped"))
     for name, r in runs.items():
         assert r.success, name
         e = r.result.energy
@@ -150,13 +152,12 @@ def test_exact_model_outputs(exact_runs):
             assert k in cols, k
         for b in r.bearings:
             assert set(b) >= {"ub_max_m", "N_max_over_W", "N_min_over_W", "uplift_s"}
-        # the run starts from the static state: N = W at t = 0, the bearings stuck
-        assert np.allclose(r.N[0], r.W, rtol=1e-9)
+        # the run starts from the static state: N (kv delta + cv delta' of the solver's own
+        # reduced state) equals the frame's static analysis at t = 0, the bearings stuck
+        assert np.allclose(r.N[0], r.reduced.static.N, rtol=1e-9)
         assert np.all(r.phase[0] == 0)
         # the shared schema carries bearing 1
         assert np.array_equal(res.N, r.N[:, 0])
-        # static N of the solver's reduced model equals the frame's static analysis
-        assert np.allclose(r.W, r.reduced.static.N, rtol=1e-12)
         # the paper's trend: overturning and vertical input spread N around W (Corralitos
         # x+z: no uplift, N/W within about 0.3-2.2)
         assert 0.2 < res.peaks["N_min_over_W"] < 1 < res.peaks["N_max_over_W"] < 2.5

@@ -1,0 +1,1 @@
+"""Core pieces of fps-mj that are independent of the engines: input errors, structure descriptions."""
