@@ -65,6 +65,25 @@ def test_one_storey_description_reproduces_the_single_storey_solver(corralitos):
                                                               rel=0.03)
 
 
+def test_one_storey_description_reproduces_flight_and_impact():
+    # a vertical pulse beyond g: the single-storey physical model flies 1.43 s in 34 events
+    s = Structure()
+    m = gm.pulse("z", 2.0, 0.5, duration=3.0)
+    ref = rs.simulate(s, m, case="physical")
+    fr = simulate_frame(one_storey(s), m, settings=FrameSettings(rtol=1e-9))
+    assert ref.peaks["uplift_s"] > 1.0
+    assert [e["kind"] for e in fr.events] == [e["kind"] for e in ref.events]
+    assert fr.result.peaks["uplift_s"] == pytest.approx(ref.peaks["uplift_s"], rel=1e-6)
+    for a, b in zip(fr.events, ref.events):
+        assert a["t"] == pytest.approx(b["t"], abs=1e-7)
+    # the impact peak N is a sharp maximum sampled at the steps of either solver: 1e-4
+    # (measured 2e-5 at rtol 1e-9, 3e-4 at 1e-8)
+    assert fr.result.peaks["N_max_over_W"] == pytest.approx(ref.peaks["N_max_over_W"], rel=1e-4)
+    # N_min = 0 at liftoff: here clamped at 0, the single-storey solver keeps its O(1e-6 W)
+    # event-resolution remainder
+    assert fr.result.peaks["N_min_over_W"] == 0.0 and abs(ref.peaks["N_min_over_W"]) < 1e-5
+
+
 def test_approximate_model_of_a_rigid_frame_is_single_storey_case_I(corralitos):
     ref = rs.simulate(Structure(T0=0.0), corralitos, case="I")
     for name in fm.BUILTIN_FRAMES:
