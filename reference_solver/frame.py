@@ -443,6 +443,10 @@ def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
         raise InputError(f"ub0 must be finite and well inside the dishes (|ub0| < 0.9 R = "
                          f"{0.9 * Rmin:g} m), got {ub0!r}", argument="ub0", value=ub0)
     accel = _check_motion(motion)
+    if reduced is not None and (reduced.model != model or reduced.frame.structure != structure
+                                or reduced.frame.mass != settings.mass):
+        raise InputError("reduced was built for another structure, model or mass formulation",
+                         argument="reduced", value=reduced.model)
     warnings = []
     if np.any(accel[:, 1] != 0.0):
         warnings.append("the y component of the ground motion is ignored: the frame is planar "
@@ -545,6 +549,7 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
     N = np.where(P == fk.FLIGHT, 0.0, np.maximum(DB[:, :, fk.DB_N], 0.0))
     f = DB[:, :, fk.DB_F]
     f_mu = DB[:, :, fk.DB_FMU]
+    f_pend = DB[:, :, fk.DB_FP]
     # bearing velocities
     vb_x = Y[:, n + red.bdof[:, 0]]
     vb_z = Y[:, n + red.bdof[:, 1]] if exact else np.zeros((nn, nb))
@@ -635,7 +640,7 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
         u=np.stack([roof - ub_x[:, 0], zeros, zeros], axis=1), N=N[:, 0].copy(),
         f=np.stack([f[:, 0], zeros], axis=1),
         f_mu=np.stack([f_mu[:, 0], zeros, zeros], axis=1),
-        f_pend=np.stack([f[:, 0] + f_mu[:, 0], zeros], axis=1),
+        f_pend=np.stack([f_pend[:, 0], zeros], axis=1),
         V=np.stack([V, zeros], axis=1), phase=P[:, 0].copy(), peaks=peaks, energy=energy,
         status=Status.SUCCESS if ok else Status.FAILED, message=message,
         engine="reference", case=f"frame-{model}", params=params, warnings=list(warnings),

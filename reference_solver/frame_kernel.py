@@ -41,8 +41,8 @@ B_R, B_MU, B_KV, B_CV, B_W = range(5)
 NBP = 5
 # per-bearing diagnostics
 (DB_N, DB_F, DB_FMU, DB_EV0, DB_EV1, DB_VT, DB_DL, DB_LAM, DB_UX, DB_UZ, DB_DRIVE,
- DB_DLD) = range(12)
-NDB = 12
+ DB_DLD, DB_FP) = range(13)
+NDB = 13
 # global diagnostics
 DG_EKIN, DG_EPOT = 0, 1
 NDG = 2
@@ -215,6 +215,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
             Ncap = N if N > 0.0 else 0.0
             fx = N * nx
             fz = N * nz
+            db[i, DB_FP] = -fx  # pendular part of f: the normal force's, N x_b / R (eq. 3)
             fmu = 0.0
             if ph[i] == SLIP:
                 fmu = -mu * Ncap * sd[i]
@@ -243,6 +244,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
             db[i, DB_VT] = v
             db[i, DB_N] = N
             fx = -N * u / R  # pendular force on the node (eq. 2)
+            db[i, DB_FP] = -fx
             epot_b += 0.5 * N / R * u * u
             fmu = 0.0
             if ph[i] == SLIP:
