@@ -311,6 +311,9 @@ class FrameResult:
         force K_e u_e, gravity thrust included).
     column_dead_load : (ncol,) array [N]
         Their axial force under gravity (static analysis).
+    column_drift : (n x ncol) array [-]
+        Their drift: horizontal displacement of the top relative to the base over the length
+        (at the output samples).
     W : (nb,) array [N]
         Each bearing's static load.
     bearings : list of dict
@@ -320,7 +323,7 @@ class FrameResult:
         Global extras: ``N_max_over_W`` (over all bearings), ``uplift_s`` (any bearing in
         flight), ``uplift_total_s`` (summed over the bearings), ``column_shear_max_N``,
         ``column_shear_max_over_dead_load`` (the largest column's own ratio),
-        ``base_shear_max_N``.
+        ``base_shear_max_N``, ``column_drift_max`` (at the output samples).
     events : list of dict
         ``{"t", "kind", "bearing", "N_after"}``.
     reduced : ReducedFrame
@@ -340,6 +343,7 @@ class FrameResult:
     column_names: tuple
     column_shear: np.ndarray
     column_dead_load: np.ndarray
+    column_drift: np.ndarray
     W: np.ndarray
     bearings: list
     peaks: dict
@@ -352,7 +356,8 @@ class FrameResult:
 
     def columns(self) -> dict:
         """The per-bearing, per-floor and per-column time histories by name:
-        ``ub_x_<b>, ub_z_<b>, N_<b>, f_<b>, phase_<b>, u_<floor>, a_<floor>, Vc_<column>``."""
+        ``ub_x_<b>, ub_z_<b>, N_<b>, f_<b>, phase_<b>, u_<floor>, a_<floor>, Vc_<column>,
+        drift_<column>``."""
         out = {"t": self.result.t}
         for k, nm in enumerate(self.bearing_names):
             out[f"ub_x_{nm}"] = self.ub_x[:, k]
@@ -365,12 +370,15 @@ class FrameResult:
             out[f"a_{nm}"] = self.floor_acc[:, k]
         for k, nm in enumerate(self.column_names):
             out[f"Vc_{nm}"] = self.column_shear[:, k]
+            out[f"drift_{nm}"] = self.column_drift[:, k]
         return out
 
 
 def _column_rows(fm: FrameModel, T: np.ndarray):
-    """Rows mapping xi to the base shear of each column on a bearing, and its dead load."""
-    names, rows, dead = [], [], []
+    """Rows mapping xi to the base shear of each column on a bearing and to its drift (the
+    horizontal displacement of its top relative to its base over its length), and its dead
+    load."""
+    names, rows, dead, drift = [], [], [], []
     static = fm.gravity()
     bnodes = {b.node for b in fm.structure.bearings}
     for el, kl, ml, Te, idx in fm.element_matrices():
@@ -387,7 +395,13 @@ def _column_rows(fm: FrameModel, T: np.ndarray):
         names.append(el.name)
         rows.append(row @ T)
         dead.append(abs(static.member_forces[el.name][end]))
-    return tuple(names), np.array(rows).reshape(len(rows), T.shape[1]), np.array(dead)
+        a, b = fm.structure.node(el.i), fm.structure.node(el.j)
+        sign = 1.0 if end == 0 else -1.0  # top minus base
+        L = math.hypot(b.x - a.x, b.z - a.z)
+        drift.append(sign * (T[idx[3]] - T[idx[0]]) / L)
+    n = T.shape[1]
+    return (tuple(names), np.array(rows).reshape(len(rows), n), np.array(dead),
+            np.array(drift).reshape(len(drift), n))
 
 
 def _check_motion(motion):
@@ -502,7 +516,7 @@ def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
     for i in range(nb):
         fk._contact_phase(i, 0.0, y0, ph0, sd0, code, mats, vecs, red.bdof, bp, accel, dt_rec,
                           G, dy, db, dg)
-    col_names, scol, dead = _column_rows(fm, red.T)
+    col_names, scol, dead, sdrift = _column_rows(fm, red.T)
     # tolerances: rtol times the scale of each state component
     L = 0.01 * Rmin
     scales = np.full(m, L)
@@ -524,13 +538,13 @@ def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
     wall = time.perf_counter() - wall0
     return _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, mats,
                  vecs, bp, status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b,
-                 ev_N, counters, col_names, scol, dead, W, wall, t_setup, ub0, output_dt,
-                 warnings)
+                 ev_N, counters, col_names, scol, dead, sdrift, W, wall, t_setup, ub0,
+                 output_dt, warnings)
 
 
 def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, mats, vecs, bp,
           status, t_reached, Y, A, P, DB, pb, pc, pg, ev_t, ev_kind, ev_b, ev_N, counters,
-          col_names, scol, dead, W, wall, t_setup, ub0, output_dt, warnings):
+          col_names, scol, dead, sdrift, W, wall, t_setup, ub0, output_dt, warnings):
     fm = red.frame
     n = red.n
     nb = len(structure.bearings)
@@ -561,6 +575,7 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
     ag_x = np.interp(tt, np.arange(accel.shape[0]) * dt_rec, accel[:, 0])
     floor_acc = A @ red.T[fd].T + ag_x[:, None]
     col_shear = Y[:, :n] @ scol.T
+    col_drift = Y[:, :n] @ sdrift.T
     V = col_shear.sum(axis=1)
     roof = floor_u[:, -1] if floor_u.shape[1] else np.zeros(nn)
 
@@ -602,6 +617,7 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
         "column_shear_max_N": float(pc.max()) if pc.size else 0.0,
         "column_shear_max_over_dead_load": float(cs_ratio.max()) if pc.size else 0.0,
         "base_shear_max_N": float(pg[0]),
+        "column_drift_max": float(np.abs(col_drift).max()) if col_drift.size else 0.0,
     }
     peaks = {
         "ub_max_m": float(pb[:, fk.PB_UB].max()),
@@ -649,5 +665,6 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
     return FrameResult(
         result=result, bearing_names=names, ub_x=ub_x, ub_z=ub_z, N=N, f=f, f_mu=f_mu,
         phase=P, floor_names=floor_names, floor_u=floor_u, floor_acc=floor_acc,
-        column_names=col_names, column_shear=col_shear, column_dead_load=dead, W=W,
+        column_names=col_names, column_shear=col_shear, column_dead_load=dead,
+        column_drift=col_drift, W=W,
         bearings=bearings, peaks=extra, events=events, reduced=red)

@@ -165,7 +165,10 @@ def test_exact_model_outputs(exact_runs):
         res = r.result
         assert set(res.peaks) == set(PEAK_KEYS)
         assert r.N.shape == (res.t.size, 3) and r.floor_u.shape == (res.t.size, 4)
-        assert r.column_shear.shape == (res.t.size, 3)
+        assert r.column_shear.shape == r.column_drift.shape == (res.t.size, 3)
+        # drift of the ground columns: (u_floor1 - ub_x) / 2.76 m
+        assert np.allclose(r.column_drift[:, 0], (r.floor_u[:, 0] - r.ub_x[:, 0]) / 2.76,
+                           atol=1e-9)
         cols = r.columns()
         for k in ("ub_x_1", "ub_z_3", "N_2", "f_1", "phase_3", "u_F4", "a_F1", "Vc_C1-1"):
             assert k in cols, k
