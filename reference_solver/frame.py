@@ -50,7 +50,7 @@ import time
 import numpy as np
 
 from fps_mj.core.errors import InputError
-from fps_mj.core.frame import G, FrameModel, FrameStructure, StaticResult, _geig
+from fps_mj.core.frame import FrameModel, FrameStructure, G, StaticResult, _geig
 from fps_mj.results import PEAK_KEYS, SimulationResult, Status
 
 from . import frame_kernel as fk
@@ -204,7 +204,7 @@ def _craig_bampton(K, M, b, f_cut, residual_loads, xi_damp):
 
 
 def reduce_frame(structure: FrameStructure, *, model: str = "exact",
-                 settings: "FrameSettings | None" = None) -> ReducedFrame:
+                 settings: FrameSettings | None = None) -> ReducedFrame:
     """Build the reduced superstructure of ``structure`` for ``model`` (see module docstring)."""
     settings = settings or FrameSettings()
     if model not in MODELS:
@@ -641,7 +641,7 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
     params = {"structure": structure.name, "model": model, "ub0": ub0,
               "output_dt": output_dt, "record_dt": dt_rec,
               "duration": (accel.shape[0] - 1) * dt_rec, "n_generalised": n,
-              "n_ritz": int(len(red.omega)),
+              "n_ritz": len(red.omega),
               "ritz_f_max_hz": float(red.omega.max() / 2 / math.pi) if len(red.omega) else 0.0,
               "W_total": float(W.sum()), "m_s": m_s, "m_base": base_mass,
               **{f"solver_{k}": v for k, v in dataclasses.asdict(settings).items()},

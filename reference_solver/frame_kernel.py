@@ -32,7 +32,6 @@ import math
 import numpy as np
 from numba import njit
 
-
 STICK, SLIP, FLIGHT = 0, 1, 2
 MODEL_EXACT, MODEL_APPROX = 0, 1
 
@@ -212,7 +211,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
                 # contact resumes when the penetration becomes positive or, still
                 # penetrating after a liftoff, kv dl + cv dld turns positive
                 db[i, DB_EV0] = dl if dl <= 0.0 else dl + bp[i, B_CV] / bp[i, B_KV] * dld
-            Ncap = N if N > 0.0 else 0.0
+            Ncap = max(0.0, N)
             fx = N * nx
             fz = N * nz
             db[i, DB_FP] = -fx  # pendular part of f: the normal force's, N x_b / R (eq. 3)
@@ -297,7 +296,7 @@ def evaluate(t, y, ph, sd, model, mats, vecs, bdof, bp, ag, dt_rec, g, dy, db, d
                 if exact:
                     acc[r] += Minv[r, jv] * lam[p] * tz[p]
             N = db[ip, DB_N]
-            Ncap = N if N > 0.0 else 0.0
+            Ncap = max(0.0, N)
             db[ip, DB_LAM] = lam[p]
             db[ip, DB_FMU] = lam[p]
             db[ip, DB_F] -= lam[p] * tx[p]
@@ -516,8 +515,7 @@ def integrate(model, mats, vecs, bdof, bp, ag, dt_rec, g, t_end, y0, ph0, sd0, t
     _update_peaks(pb, pc, pg, db0, ph, y, scol)
     _event_values(db0, ga0)
     for e in range(ne):
-        if ga0[e] > 0.0:
-            ga0[e] = 0.0
+        ga0[e] = min(ga0[e], 0.0)
     i_out = 0
     while i_out < n_out and t_out[i_out] <= t:
         Y[i_out] = y

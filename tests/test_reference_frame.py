@@ -152,7 +152,7 @@ def test_energy_balance_with_uplift_and_impacts(pacoima_runs):
 def test_uplift_under_a_record_is_under_the_outer_columns(pacoima_runs):
     # the paper: "uplift occurs in isolators under columns 1 and 3"
     _, runs = pacoima_runs
-    for name, r in runs.items():
+    for r in runs.values():
         up = {b["name"]: b["uplift_s"] for b in r.bearings}
         assert up["1"] > 0.1 and up["3"] > 0.1
         assert up["2"] < 0.1 * min(up["1"], up["3"])
@@ -161,7 +161,7 @@ def test_uplift_under_a_record_is_under_the_outer_columns(pacoima_runs):
 
 
 def test_exact_model_outputs(exact_runs):
-    for name, r in exact_runs.items():
+    for r in exact_runs.values():
         res = r.result
         assert set(res.peaks) == set(PEAK_KEYS)
         assert r.N.shape == (res.t.size, 3) and r.floor_u.shape == (res.t.size, 4)

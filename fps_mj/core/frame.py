@@ -35,8 +35,8 @@ import numpy as np
 
 from fps_mj.core.errors import InputError
 
-#: Standard gravity [m/s^2] (the project's value, PHYSICS.md: g = 9.81).
-G = 9.81
+# Standard gravity [m/s^2]: the project's one value (records in g are converted with it)
+from fps_mj.scenario import G
 
 #: Names of the frame descriptions shipped in ``fps_mj/structures/``.
 BUILTIN_FRAMES = ("frame4-fb", "frame4-nofb")
@@ -302,12 +302,12 @@ class FrameStructure:
     def material(self, name: str) -> Material:
         return next(m for m in self.materials if m.name == name)
 
-    def replace_bearings(self, **changes) -> "FrameStructure":
+    def replace_bearings(self, **changes) -> FrameStructure:
         """A copy with the given :class:`Bearing` fields (R, mu, e, kv) changed on every one."""
         return dataclasses.replace(
             self, bearings=tuple(dataclasses.replace(b, **changes) for b in self.bearings))
 
-    def scaled_stiffness(self, factor: float) -> "FrameStructure":
+    def scaled_stiffness(self, factor: float) -> FrameStructure:
         """A copy with every Young's modulus multiplied by ``factor`` [-] (a stiffer or, with
         a large factor, a practically rigid superstructure)."""
         _finite("factor", factor, positive=True)
