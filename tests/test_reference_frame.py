@@ -123,6 +123,34 @@ def test_rigid_frame_swings_with_the_pendulum_half_period(model):
         assert np.allclose(r.ub_x[-1], -0.06, atol=2e-3)
 
 
+@pytest.mark.parametrize("name", fm.BUILTIN_FRAMES)
+def test_stuck_frame_vibrates_with_its_period_and_modal_damping(name):
+    # bearings that cannot slide (mu = 1): after a small pulse the roof vibrates freely in the
+    # first mode of the frame on its gap springs (a little longer than T0 on held bearings) with
+    # the modal damping xi = 0.05. Period within 0.5 % (measured 0.1 %: zero crossings at 1 ms
+    # samples with the higher modes decayed), xi within 5 % (measured < 1 %)
+    s = fm.load_frame(name).replace_bearings(mu=1.0)
+    r = simulate_frame(s, gm.pulse("x", 0.05, 0.55, duration=8.0), output_dt=0.001)
+    assert r.success and np.all(r.phase == 0)
+    u = r.floor_u[:, -1] - r.floor_u[0, -1]
+    late = r.result.t > 2.5
+    t, u = r.result.t[late], u[late]
+    crossings = t[1:][np.sign(u[1:]) != np.sign(u[:-1])]
+    T = 2 * np.mean(np.diff(crossings))
+    red = r.reduced
+    K = red.K.copy()
+    for i, b in enumerate(s.bearings):
+        K[red.bdof[i, 1], red.bdof[i, 1]] += b.kv
+    keep = [i for i in range(red.n) if i not in set(red.bdof[:, 0].tolist())]
+    w2 = np.linalg.eigvals(np.linalg.solve(red.M[np.ix_(keep, keep)], K[np.ix_(keep, keep)]))
+    T1 = 2 * math.pi / math.sqrt(np.sort(w2.real)[0])
+    assert T == pytest.approx(T1, rel=5e-3)
+    peaks = np.array([abs(u[i]) for i in range(1, len(u) - 1)
+                      if abs(u[i]) >= abs(u[i - 1]) and abs(u[i]) > abs(u[i + 1])])
+    xi = np.log(peaks[:-1] / peaks[1:]).mean() / math.pi  # log decrement per half cycle
+    assert xi == pytest.approx(s.xi, rel=0.05)
+
+
 def test_energy_balance_over_corralitos(exact_runs, corralitos):
     # issue 10: residual < 0.1 % of the input (measured: < 1e-7), gap dissipation included
     runs = dict(exact_runs)
