@@ -54,55 +54,10 @@ from fps_mj.core.frame import FrameModel, FrameStructure, G, StaticResult, _geig
 from fps_mj.core.results import PEAK_KEYS, SimulationResult, Status
 
 from . import frame_kernel as fk
+from .settings import FRAME_MODELS as MODELS
+from .settings import FrameSettings
 
-MODELS = ("exact", "approximate")
 EVENT_NAMES = ("stick", "slip", "liftoff", "impact")
-
-
-@dataclasses.dataclass(frozen=True)
-class FrameSettings:
-    """Numerical settings of the frame reference solver.
-
-    Parameters
-    ----------
-    rtol : float
-        Relative tolerance of the Dormand-Prince error control [-]. The default 1e-6 is
-        converged: 1e-7 changes peak N and column shear by < 1e-5 relative on Corralitos.
-    f_cut : float or None
-        Highest frequency [Hz] of the retained modes of the superstructure on held bearings;
-        None (default) keeps them all: the reduction is then an exact change of coordinates
-        of the full frame model.
-    residual_vectors : bool
-        Add the static responses to the x and z inertial loads to the retained modes.
-    h_max : float
-        Largest step [s]; steps never cross a record sample either.
-    mass : {"consistent", "lumped"}
-        Element mass formulation (paper: consistent).
-    max_steps, max_events : int
-        Budgets; exceeding one fails the run.
-    """
-
-    rtol: float = 1e-6
-    f_cut: float | None = None
-    residual_vectors: bool = True
-    h_max: float = 0.01
-    mass: str = "consistent"
-    max_steps: int = 5_000_000
-    max_events: int = 200_000
-
-    def __post_init__(self):
-        if not (isinstance(self.rtol, float) and 0 < self.rtol < 1e-2):
-            raise InputError(f"rtol must be in (0, 1e-2), got {self.rtol!r}", argument="rtol",
-                             value=self.rtol)
-        if self.f_cut is not None and not (self.f_cut > 0 and math.isfinite(self.f_cut)):
-            raise InputError(f"f_cut must be > 0 [Hz] or None, got {self.f_cut!r}",
-                             argument="f_cut", value=self.f_cut)
-        if not self.h_max > 0:
-            raise InputError(f"h_max must be > 0 [s], got {self.h_max!r}", argument="h_max",
-                             value=self.h_max)
-        if self.mass not in ("consistent", "lumped"):
-            raise InputError(f"mass must be 'consistent' or 'lumped', got {self.mass!r}",
-                             argument="mass", value=self.mass)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -353,6 +308,11 @@ class FrameResult:
     @property
     def success(self) -> bool:
         return self.result.success
+
+    @property
+    def structure_name(self) -> str:
+        """The frame's name (its description's ``name``)."""
+        return self.reduced.frame.structure.name
 
     def columns(self) -> dict:
         """The per-bearing, per-floor and per-column time histories by name:

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from fps_mj.core.params import param
 from fps_mj.core.structure import ParameterError
 
 #: Model cases of the paper's Table I, and its physical gap model (uplift and impact).
 CASES = ("I", "II", "III", "IV", "physical")
+#: Models of a frame on several bearings: everything (exact), or the multi-storey case I.
+FRAME_MODELS = ("exact", "approximate")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,3 +61,52 @@ class ReferenceSettings:
                                  f"{self.slip_direction_speed!r}",
                                  argument="slip_direction_speed",
                                  value=self.slip_direction_speed)
+
+
+@dataclasses.dataclass(frozen=True)
+class FrameSettings:
+    """Numerical settings of the frame reference solver.
+
+    Parameters
+    ----------
+    rtol : float
+        Relative tolerance of the Dormand-Prince error control [-]. The default 1e-6 is
+        converged: 1e-7 changes peak N and column shear by < 1e-5 relative on Corralitos.
+    f_cut : float or None
+        Highest frequency [Hz] of the retained modes of the superstructure on held bearings;
+        None (default) keeps them all: the reduction is then an exact change of coordinates
+        of the full frame model.
+    residual_vectors : bool
+        Add the static responses to the x and z inertial loads to the retained modes.
+    h_max : float
+        Largest step [s]; steps never cross a record sample either.
+    mass : {"consistent", "lumped"}
+        Element mass formulation (paper: consistent).
+    max_steps, max_events : int
+        Budgets; exceeding one fails the run.
+    """
+
+    rtol: float = param(1e-6, "-", "relative tolerance of the Dormand-Prince error control")
+    f_cut: float | None = param(None, "Hz", "highest retained mode of the superstructure "
+                                "(default: every mode)")
+    residual_vectors: bool = param(True, "-", "add the static responses to the x and z "
+                                   "inertial loads to the retained modes")
+    h_max: float = param(0.01, "s", "largest step")
+    mass: str = param("consistent", "", "element mass formulation",
+                      choices=("consistent", "lumped"))
+    max_steps: int = param(5_000_000, "-", "step budget")
+    max_events: int = param(200_000, "-", "event budget")
+
+    def __post_init__(self):
+        if not (isinstance(self.rtol, float) and 0 < self.rtol < 1e-2):
+            raise ParameterError(f"rtol must be in (0, 1e-2), got {self.rtol!r}", argument="rtol",
+                             value=self.rtol)
+        if self.f_cut is not None and not (self.f_cut > 0 and math.isfinite(self.f_cut)):
+            raise ParameterError(f"f_cut must be > 0 [Hz] or None, got {self.f_cut!r}",
+                             argument="f_cut", value=self.f_cut)
+        if not self.h_max > 0:
+            raise ParameterError(f"h_max must be > 0 [s], got {self.h_max!r}", argument="h_max",
+                             value=self.h_max)
+        if self.mass not in ("consistent", "lumped"):
+            raise ParameterError(f"mass must be 'consistent' or 'lumped', got {self.mass!r}",
+                             argument="mass", value=self.mass)

@@ -28,21 +28,33 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from fps_mj.core.results import write_result
 
     run = options.run_from_args(args)
+    frame = engines.is_frame(run.structure)
+    if frame and "y" in run.motion.components:
+        print(f"fps-mj simulate: note: the frame {run.structure.name} is planar (x-z); the "
+              f"y component is ignored", file=sys.stderr)
     motion = run.motion.load()
     t0 = time.perf_counter()
     result = engines.simulate(run, motion)
+    main_result = engines.main_result(result)
     write_result(result, args.out, record=args.record, components=args.components)
     if args.rrd:
+        if frame:
+            raise CLIError("--rrd: the recording of a frame on several bearings is not "
+                           "available yet", argument="rrd")
         from viz import recording
 
         recording.save_single(result, run.structure, args.rrd)
-    if not result.success:
-        print(f"fps-mj simulate: {result.message}", file=sys.stderr)
+    if not main_result.success:
+        print(f"fps-mj simulate: {main_result.message}", file=sys.stderr)
         return 2
-    p = result.peaks
-    print(f"{result.engine} case {result.case}: ub_max {p['ub_max_m']:.4f} m, "
+    p = main_result.peaks
+    head = (f"{main_result.engine} {run.structure.name if frame else 'case'} "
+            f"{main_result.case}")
+    extra = (f", column shear/dead load {result.peaks['column_shear_max_over_dead_load']:.3f}"
+             if frame else "")
+    print(f"{head}: ub_max {p['ub_max_m']:.4f} m, "
           f"V_max/(m_s g) {p['V_max_over_msg']:.4f}, N/W in [{p['N_min_over_W']:.3f}, "
-          f"{p['N_max_over_W']:.3f}], uplift {p['uplift_s']:.3f} s "
+          f"{p['N_max_over_W']:.3f}], uplift {p['uplift_s']:.3f} s{extra} "
           f"({time.perf_counter() - t0:.2f} s) -> {Path(args.out) / 'summary.json'}")
     return 0
 

@@ -47,7 +47,7 @@ def add_run_arguments(p: argparse.ArgumentParser, *, engine: bool = True, case: 
         p.add_argument("--engine", choices=tuple(engines.ENGINES), default="reference",
                        help="simulation engine (default: reference)")
     ref = engines.get("reference")
-    p.add_argument("--case", choices=ref.cases(), default=ref.default_case,
+    p.add_argument("--case", choices=(*ref.cases(), *ref.frame_cases()), default=None,
                    help=(info(RunSpec, "case").doc + "; not used by mujoco") if case
                    else "not used by this subcommand (accepted for compatibility)")
     for pi in describe(MotionSpec):
@@ -56,6 +56,12 @@ def add_run_arguments(p: argparse.ArgumentParser, *, engine: bool = True, case: 
                            default=None if record_required else pi.default, help=pi.doc)
         else:
             add_param(p, pi)
+    p.add_argument("--structure", default=None, metavar="NAME|FILE.toml",
+                   help="a building on several bearings: frame4-fb, frame4-nofb (the paper's "
+                        "four-storey frame with and without foundation beams) or a TOML "
+                        "description (default: the single-storey system of the flags below); "
+                        "--mu, --R, --e, --kv and --xi then set every bearing's and the "
+                        "frame's values, --case is exact or approximate")
     for pi in describe(Structure):
         add_param(p, pi)
     for name in ("ub0", "output_dt"):
@@ -130,12 +136,52 @@ def run_from_args(args: argparse.Namespace, *, engine: str | None = None,
         if strict and other != engine and getattr(args, f"settings_{other}", None):
             raise InputError(f"--{other} settings given, but the engine is {engine}",
                              argument=other)
-    structure = Structure(**_values(args, Structure))
     motion = MotionSpec(**_values(args, MotionSpec))
-    case = args.case if engines.get(engine).cases() else None
+    eng = engines.get(engine)
+    if getattr(args, "structure", None):
+        structure = frame_from_args(args)
+        case = args.case if eng.frame_cases and eng.frame_cases() else None
+    else:
+        structure = Structure(**_values(args, Structure))
+        case = args.case if eng.cases() else None
+        if case is not None and case not in eng.cases():
+            raise InputError(f"case {case!r} is a model of a frame on several bearings; the "
+                             f"single-storey system takes {', '.join(eng.cases())}",
+                             argument="case", value=case)
     return RunSpec(structure=structure, motion=motion, engine=engine, case=case,
                    settings=settings_from_args(args, engine), ub0=args.ub0,
                    output_dt=args.output_dt)
+
+
+#: Flags of the single-storey system that a frame's description sets for itself.
+_SINGLE_STOREY_ONLY = ("T0", "beta", "alpha", "m_s")
+#: Flags that set every bearing of a frame.
+_BEARING_FLAGS = ("mu", "R", "e", "kv")
+
+
+def frame_from_args(args: argparse.Namespace):
+    """The :class:`~fps_mj.core.frame.FrameStructure` of ``--structure``, with the bearing
+    flags given (``--mu``, ``--R``, ``--e``, ``--kv``) applied to every bearing and ``--xi`` to
+    the frame; the single-storey flags (``--T0``, ``--beta``, ``--alpha``, ``--m-s``) are
+    refused, since the frame's description sets its periods and masses."""
+    import dataclasses
+
+    from fps_mj.core.frame import load_frame
+
+    default = Structure()
+    given = [n for n in _SINGLE_STOREY_ONLY if getattr(args, n) != getattr(default, n)]
+    if given:
+        raise InputError(f"{flag_of(given[0])} is a parameter of the single-storey system; "
+                         f"the frame {args.structure!r} takes its periods and masses from its "
+                         f"description", argument=given[0], value=getattr(args, given[0]))
+    frame = load_frame(args.structure)
+    changes = {n: getattr(args, n) for n in _BEARING_FLAGS
+               if getattr(args, n) != getattr(default, n)}
+    if changes:
+        frame = frame.replace_bearings(**changes)
+    if args.xi != default.xi:
+        frame = dataclasses.replace(frame, xi=args.xi)
+    return frame
 
 
 def message_for_cli(exc: InputError) -> str:

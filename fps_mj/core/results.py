@@ -203,16 +203,51 @@ def timeseries_text(result: SimulationResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_result(result: SimulationResult, out_dir: str | os.PathLike, *, record: str,
-                 components: str) -> None:
-    """Write ``timeseries.csv`` and ``summary.json`` into ``out_dir`` (atomically)."""
+def write_result(result, out_dir: str | os.PathLike, *, record: str, components: str) -> None:
+    """Write ``timeseries.csv`` and ``summary.json`` into ``out_dir`` (atomically).
+
+    ``result`` is a :class:`SimulationResult`, or the result of a building on several bearings
+    (a ``FrameResult``: its ``result`` is the shared :class:`SimulationResult`, and its
+    ``columns()``, ``bearings``, ``peaks`` and ``structure_name`` extend both files).
+    """
     out = Path(out_dir)
-    atomic_write_text(out / "timeseries.csv", timeseries_text(result))
+    main = getattr(result, "result", result)
+    text = timeseries_text(main)
+    summary = summary_dict(main, record=record, components=components)
+    if main is not result:
+        text = _with_columns(text, _frame_columns(result))
+        summary["structure"] = getattr(result, "structure_name", None)
+        summary["peaks"].update({k: _finite_or_none(v) for k, v in result.peaks.items()
+                                 if k not in summary["peaks"]})
+        summary["bearings"] = [{k: _finite_or_none(v) for k, v in b.items()}
+                               for b in result.bearings]
+    atomic_write_text(out / "timeseries.csv", text)
     atomic_write_text(
         out / "summary.json",
-        json.dumps(summary_dict(result, record=record, components=components), indent=2,
-                   default=_json_default) + "\n",
+        json.dumps(summary, indent=2, default=_json_default) + "\n",
     )
+
+
+def _frame_columns(result) -> dict:
+    """A frame result's extra columns, phase codes written as their names."""
+    cols = {k: v for k, v in result.columns().items() if k != "t"}
+    for k in [k for k in cols if k.startswith("phase_")]:
+        cols[k] = [PHASE_LABELS[int(p)] for p in cols[k]]
+    return cols
+
+
+def _with_columns(text: str, cols: dict) -> str:
+    """``text`` (a CSV with a header) with ``cols`` appended as further columns."""
+    lines = text.rstrip("\n").split("\n")
+    names = list(cols)
+    lines[0] += "," + ",".join(names)
+    for i in range(1, len(lines)):
+        cells = []
+        for n in names:
+            v = cols[n][i - 1]
+            cells.append(v if isinstance(v, str) else "%.17g" % v)
+        lines[i] += "," + ",".join(cells)
+    return "\n".join(lines) + "\n"
 
 
 def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -224,7 +259,9 @@ def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for j, name in enumerate(header):
         col = [r[j] for r in rows]
-        out[name] = np.array(col) if name == "phase" else np.array(col, dtype=float)
+        # phase (and a frame's per-bearing phase_<i>) columns hold names
+        text = name == "phase" or name.startswith("phase_")
+        out[name] = np.array(col) if text else np.array(col, dtype=float)
     return out
 
 

@@ -99,8 +99,9 @@ class RunSpec:
 
     Parameters
     ----------
-    structure : Structure
-        The structure and its bearing(s).
+    structure : Structure or FrameStructure
+        The single-storey structure on its bearing, or a building on several bearings
+        described as data (:class:`fps_mj.core.frame.FrameStructure`).
     motion : MotionSpec
         The ground motion.
     engine : str
@@ -140,6 +141,11 @@ class RunSpec:
         out = {"engine": self.engine, "case": self.case}
         out.update({p.name: getattr(self.structure, p.name)
                     for p in describe(type(self.structure))})
+        if not isinstance(self.structure, Structure):
+            # a building described as data (fps_mj.core.frame): its name and a hash of it
+            out["structure"] = getattr(self.structure, "name", type(self.structure).__name__)
+            out["structure_hash"] = hashlib.sha256(
+                repr(self.structure).encode()).hexdigest()[:16]
         out.update({p.name: getattr(self.motion, p.name) for p in describe(MotionSpec)})
         out["record"] = self.motion.name
         out["ub0"] = self.ub0

@@ -44,6 +44,25 @@ def _reference_warm() -> None:
     reference.warm()
 
 
+def _reference_frame_settings():
+    from reference_solver.settings import FrameSettings
+
+    return FrameSettings
+
+
+def _reference_frame_cases():
+    from reference_solver.settings import FRAME_MODELS
+
+    return FRAME_MODELS
+
+
+def _reference_frame_run(run: RunSpec, motion):
+    from reference_solver.frame import simulate_frame
+
+    return simulate_frame(run.structure, motion, model=run.case, ub0=run.ub0,
+                          output_dt=run.output_dt, settings=run.settings)
+
+
 def _mujoco_settings():
     from .mujoco.settings import MujocoSettings
 
@@ -85,6 +104,12 @@ class Engine:
         ``run(run_spec, ground_motion) -> SimulationResult``.
     warm : callable
         Loads the engine's compiled code (so that a timed run is its own).
+    frame_settings_type, frame_cases, frame_run : callable or None
+        The same for a building on several bearings
+        (:class:`fps_mj.core.frame.FrameStructure`); ``frame_run`` returns a ``FrameResult``
+        (its ``result`` the shared :class:`SimulationResult`). None: the engine has no frame
+        model.
+    frame_default_case : str or None
     """
 
     name: str
@@ -95,14 +120,30 @@ class Engine:
     case_label: str | None
     run: Callable
     warm: Callable[[], None]
+    frame_settings_type: Callable[[], type] | None = None
+    frame_cases: Callable[[], tuple] | None = None
+    frame_default_case: str | None = None
+    frame_run: Callable | None = None
+
+    def supports(self, structure) -> bool:
+        """Whether this engine can run ``structure``."""
+        return not is_frame(structure) or self.frame_run is not None
 
 
 ENGINES: dict[str, Engine] = {e.name: e for e in (
     Engine("reference", "independent solver of the paper's equations (cases I-IV, physical)",
-           _reference_settings, _reference_cases, "IV", None, _reference_run, _reference_warm),
+           _reference_settings, _reference_cases, "IV", None, _reference_run, _reference_warm,
+           _reference_frame_settings, _reference_frame_cases, "exact", _reference_frame_run),
     Engine("mujoco", "MuJoCo's soft contact", _mujoco_settings, lambda: (), None, "mujoco",
            _mujoco_run, _mujoco_warm),
 )}
+
+
+def is_frame(structure) -> bool:
+    """True for a building on several bearings (:class:`fps_mj.core.frame.FrameStructure`)."""
+    from fps_mj.core.frame import FrameStructure
+
+    return isinstance(structure, FrameStructure)
 
 
 def get(name: str) -> Engine:
@@ -117,10 +158,15 @@ def get(name: str) -> Engine:
 def resolve(run: RunSpec) -> RunSpec:
     """``run`` with its engine checked, its case and settings filled in and checked."""
     engine = get(run.engine)
-    cases = engine.cases()
+    frame = is_frame(run.structure)
+    if frame and engine.frame_run is None:
+        raise InputError(f"engine {run.engine!r} has no model of a frame on several bearings "
+                         f"yet; use engine reference", argument="engine", value=run.engine)
+    cases = engine.frame_cases() if frame else engine.cases()
+    default_case = engine.frame_default_case if frame else engine.default_case
     case = run.case
     if cases:
-        case = engine.default_case if case is None else case
+        case = default_case if case is None else case
         if case not in cases:
             raise InputError(f"case must be one of {', '.join(cases)}, got {case!r}",
                              argument="case", value=case)
@@ -129,7 +175,7 @@ def resolve(run: RunSpec) -> RunSpec:
                          f"physics); got case {case!r}", argument="case", value=case)
     else:
         case = None
-    settings_type = engine.settings_type()
+    settings_type = engine.frame_settings_type() if frame else engine.settings_type()
     settings = run.settings if run.settings is not None else settings_type()
     if not isinstance(settings, settings_type):
         raise InputError(f"settings of engine {run.engine!r} must be {settings_type.__name__}, "
@@ -141,7 +187,8 @@ def resolve(run: RunSpec) -> RunSpec:
 def case_label(run: RunSpec) -> str:
     """The ``case`` written in the output files: the model case, or the engine's label."""
     engine = get(run.engine)
-    return run.case if engine.cases() else engine.case_label
+    cases = engine.frame_cases() if is_frame(run.structure) else engine.cases()
+    return run.case if cases else engine.case_label
 
 
 def simulate(run: RunSpec, motion=None) -> SimulationResult:
@@ -156,8 +203,10 @@ def simulate(run: RunSpec, motion=None) -> SimulationResult:
 
     Returns
     -------
-    SimulationResult
-        A failed run is a result with status ``failed`` and a message, not an exception.
+    SimulationResult or FrameResult
+        A failed run is a result with status ``failed`` and a message, not an exception. A
+        frame on several bearings gives a ``FrameResult`` (its ``result`` the shared
+        :class:`SimulationResult`, plus the per-bearing, per-floor and per-column outputs).
 
     Raises
     ------
@@ -167,4 +216,12 @@ def simulate(run: RunSpec, motion=None) -> SimulationResult:
     run = resolve(run)
     if motion is None:
         motion = run.motion.load()
-    return get(run.engine).run(run, motion)
+    engine = get(run.engine)
+    if is_frame(run.structure):
+        return engine.frame_run(run, motion)
+    return engine.run(run, motion)
+
+
+def main_result(result) -> SimulationResult:
+    """The shared :class:`SimulationResult` of what :func:`simulate` returned."""
+    return getattr(result, "result", result)

@@ -143,6 +143,11 @@ def run_viewer(live: LiveRun, *, exit_at_end: bool = False, max_frame_dt: float 
             last = now
             v.sync()
             if exit_at_end and live.session.done:
+                # close first and let the render thread finish its last frame: leaving the
+                # context at once can race a buffer swap against the window's destruction
+                # (an X error, GLXBadDrawable, seen under Xvfb)
+                v.close()
+                time.sleep(0.5)
                 break
             time.sleep(max(0.0, 1 / 60 - (time.perf_counter() - now)))
     return live.session.message
