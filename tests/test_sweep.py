@@ -417,3 +417,32 @@ def test_engine_settings_from_flags(tmp_path):
     header, rows = _read_csv(tmp_path / "o" / "results.csv")
     assert "mujoco.timestep" in header
     assert sorted(float(r["mujoco.timestep"]) for r in rows) == [5e-4, 1e-3]
+
+
+def test_structure_is_a_sweep_axis(tmp_path):
+    # the single-storey system and the paper's frame in one sweep: the frame's rows take the
+    # frame models as cases and have no T0, alpha, beta axes (its description sets them)
+    spec = spec_from_dict({
+        "records": ["pulse"], "duration": 1.0, "pulse_amp": 0.2, "components": ["xz"],
+        "structure": ["single-storey", "frame4-fb"], "T0": [0.5, 1.0], "mu": [0.05, 0.07],
+        "runs": [{"engine": "reference", "case": "IV"}, {"engine": "reference", "case": "exact"}],
+    })
+    runs = expand_runs(spec)
+    single = [r for r in runs if r["structure"] == "single-storey"]
+    frame = [r for r in runs if r["structure"] == "frame4-fb"]
+    assert (len(single), len(frame)) == (4, 2)
+    assert all(r["case"] == "IV" for r in single) and all(r["case"] == "exact" for r in frame)
+    assert all(r["T0"] is None for r in frame)
+    assert "structure" in results_columns(spec)
+    report = run_sweep(spec, tmp_path / "o", workers=1, processes=False, plots=False)
+    assert (report.total, report.failed) == (6, 0)
+    header, rows = _read_csv(tmp_path / "o" / "results.csv")
+    fb = [r for r in rows if r["structure"] == "frame4-fb"]
+    # the frame's mu reaches its bearings: a lower mu slides more
+    ub = {float(r["mu"]): float(r["ub_max_m"]) for r in fb}
+    assert ub[0.05] > ub[0.07]
+
+
+def test_a_frame_without_a_frame_model_run_is_refused():
+    with pytest.raises(SweepError, match="need a run with a frame model"):
+        spec_from_dict({"records": ["pulse"], "structure": ["frame4-nofb"]})

@@ -125,6 +125,11 @@ class Engine:
     frame_default_case: str | None = None
     frame_run: Callable | None = None
 
+    @property
+    def supports_frames(self) -> bool:
+        """Whether the engine has a model of a frame on several bearings."""
+        return self.frame_run is not None
+
     def supports(self, structure) -> bool:
         """Whether this engine can run ``structure``."""
         return not is_frame(structure) or self.frame_run is not None

@@ -61,6 +61,9 @@ __all__ = [
 #: Engines and the reference model cases (from the engine registry).
 ENGINES = tuple(_engines.ENGINES)
 CASES = _engines.get("reference").cases()
+FRAME_CASES = _engines.get("reference").frame_cases()
+#: The ``structure`` value of the single-storey system.
+SINGLE_STOREY = "single-storey"
 
 #: The fixed leading columns of results.csv (docs/interface.md).
 CORE_COLUMNS = ("record", "components", "T0", "alpha", "beta", "engine", "case")
@@ -133,6 +136,10 @@ class SweepSpec:
         Folder that relative record paths are taken from (the spec file's folder).
     text : str
         The spec as TOML, copied into the output folder.
+    structures : tuple of str
+        ``structure`` values: ``single-storey`` (the system of T0, alpha, beta and the other
+        parameters), a built-in frame (``frame4-fb``, ``frame4-nofb``) or a frame's TOML file;
+        empty when the spec does not name it (single-storey only).
     """
 
     records: tuple
@@ -144,6 +151,7 @@ class SweepSpec:
     params: dict
     base_dir: str
     text: str
+    structures: tuple = ()
 
     def identity(self) -> dict:
         """The JSON-able normalised spec that identifies the sweep (resume vs. refuse)."""
@@ -153,6 +161,9 @@ class SweepSpec:
             "alpha": list(self.alpha), "beta": list(self.beta),
             "runs": [list(r) for r in self.runs],
             "params": {k: list(v) for k, v in sorted(self._all_params().items())},
+            # only when named, so that a single-storey sweep keeps its identity
+            **({"structure": [_resolve_structure(x, Path(self.base_dir))
+                              for x in self.structures]} if self.structures else {}),
         }
 
     def _all_params(self) -> dict:
@@ -247,8 +258,9 @@ def _runs(raw) -> tuple:
                                  f"is the physics); drop case = {case!r}")
         else:
             case = entry.get("case", "IV")
-            if case not in CASES:
-                raise SweepError(f"runs[{i}].case must be one of {CASES}, got {case!r}")
+            if case not in CASES and case not in FRAME_CASES:
+                raise SweepError(f"runs[{i}].case must be one of {CASES} (or, for a frame on "
+                                 f"several bearings, {FRAME_CASES}), got {case!r}")
         out.append((engine, case))
     return tuple(dict.fromkeys(out))
 
@@ -273,7 +285,7 @@ def spec_from_dict(data: dict, *, base_dir: str | os.PathLike = ".",
     SweepError
         An unknown key or a bad value; the message names the key.
     """
-    allowed = {"records", "runs", *_CORE_DEFAULTS, *PARAMS, *ENGINES}
+    allowed = {"records", "runs", "structure", *_CORE_DEFAULTS, *PARAMS, *ENGINES}
     unknown = sorted(k for k in set(data) - allowed
                      if k.split(".", 1)[0] not in ENGINES or "." not in k)
     if unknown:
@@ -321,10 +333,41 @@ def spec_from_dict(data: dict, *, base_dir: str | os.PathLike = ".",
         raise SweepError(f"{unused[0]}: settings of an engine that no run uses (runs: "
                          f"{', '.join(sorted(names))})", argument=unused[0])
     base_dir = str(Path(base_dir).resolve())
+    structures = ()
+    if "structure" in data:
+        structures = _values("structure", data["structure"], kind="str")
+        for x in structures:
+            _check_structure(x, Path(base_dir))
+        frames = [x for x in structures if x != SINGLE_STOREY]
+        if frames and not any(c in FRAME_CASES for _, c in runs):
+            raise SweepError(f"structure: the frame(s) {', '.join(frames)} need a run with a "
+                             f"frame model, e.g. runs = [{{engine = \"reference\", case = "
+                             f"\"exact\"}}]", argument="structure")
     if text is None:
         text = _to_toml(data)
     return SweepSpec(records=records, components=components, runs=runs, params=params,
-                     base_dir=base_dir, text=text, **core)
+                     base_dir=base_dir, text=text, structures=structures, **core)
+
+
+def _resolve_structure(entry: str, base: Path) -> str:
+    """A ``structure`` entry as loadable: names as they are, a TOML path resolved."""
+    from fps_mj.core.frame import BUILTIN_FRAMES
+
+    if entry in (SINGLE_STOREY, *BUILTIN_FRAMES):
+        return entry
+    return str((base / entry).resolve())
+
+
+def _check_structure(entry: str, base: Path) -> None:
+    from fps_mj.core.frame import load_frame
+
+    if entry == SINGLE_STOREY:
+        return
+    try:
+        load_frame(_resolve_structure(entry, base))
+    except InputError as exc:
+        raise SweepError(f"structure {entry!r}: {exc.message}", argument="structure",
+                         value=entry) from None
 
 
 def load_spec(path: str | os.PathLike, *, overrides: dict | None = None) -> SweepSpec:
@@ -413,17 +456,43 @@ def _motion_spec(run: dict) -> MotionSpec:
 
 def run_spec(run: dict) -> RunSpec:
     """The :class:`RunSpec` of one row of the sweep (a dict of :func:`expand_runs`)."""
-    structure = Structure(**{k: run[k] for k in (*_CORE, *_STRUCTURE_PARAMS)})
+    frame = run.get("structure") not in (None, SINGLE_STOREY)
+    structure = (_frame_of(run) if frame else
+                 Structure(**{k: run[k] for k in (*_CORE, *_STRUCTURE_PARAMS)}))
     motion = _motion_spec(run)
     engine = run["engine"]
+    eng = _engines.get(engine)
     settings = None
     pairs = {k.split(".", 1)[1]: v for k, v in run.items()
              if k.startswith(engine + ".") and v is not None}
     if pairs:
-        settings = dataclasses.replace(_engines.get(engine).settings_type()(), **pairs)
-    case = run["case"] if _engines.get(engine).cases() else None
+        settings_type = eng.frame_settings_type() if frame else eng.settings_type()
+        known = {f.name for f in dataclasses.fields(settings_type)}
+        settings = dataclasses.replace(settings_type(),
+                                       **{k: v for k, v in pairs.items() if k in known})
+    cases = eng.frame_cases() if frame else eng.cases()
+    case = run["case"] if cases else None
     return RunSpec(structure=structure, motion=motion, engine=engine, case=case,
                    settings=settings, ub0=run["ub0"], output_dt=run["output_dt"])
+
+
+#: Single-storey parameters that also set a frame's bearings (each bearing) and damping.
+_FRAME_BEARING_PARAMS = ("mu", "R", "e", "kv")
+
+
+def _frame_of(run: dict):
+    """The frame of a row: its description, with the row's bearing parameters (where they
+    differ from the single-storey defaults) on every bearing and its ``xi``."""
+    from fps_mj.core.frame import load_frame
+
+    frame = load_frame(run["structure_spec"])
+    default = Structure()
+    changes = {k: run[k] for k in _FRAME_BEARING_PARAMS if run[k] != getattr(default, k)}
+    if changes:
+        frame = frame.replace_bearings(**changes)
+    if run["xi"] != default.xi:
+        frame = dataclasses.replace(frame, xi=run["xi"])
+    return frame
 
 
 def run_key(run: dict) -> str:
@@ -460,16 +529,28 @@ def expand_runs(spec: SweepSpec) -> list[dict]:
     setting_names = [k for k in params if "." in k]
     runs = []
     seen = set()
-    for (label, resolved), comp, (engine, case), extra in itertools.product(
-            expand_records(spec), spec.components, spec.runs,
+    structures = spec.structures or (None,)
+    for (label, resolved), struct, comp, (engine, case), extra in itertools.product(
+            expand_records(spec), structures, spec.components, spec.runs,
             itertools.product(*(params[n] for n in names))):
+        frame = struct not in (None, SINGLE_STOREY)
+        if frame != (case in FRAME_CASES):
+            continue  # single-storey cases for the single-storey system, frame models for frames
+        if frame and not _engines.get(engine).supports_frames:
+            continue
         own = [k for k in setting_names if k.startswith(engine + ".")]
+        # a frame's periods and masses come from its description: no T0, alpha, beta axes
+        core_axes = ((None, None, None),) if frame else tuple(
+            itertools.product(spec.alpha, spec.beta, spec.T0))
         for sv in itertools.product(*(params[k] for k in own)):
-            for alpha, beta, T0 in itertools.product(spec.alpha, spec.beta, spec.T0):
+            for alpha, beta, T0 in core_axes:
                 run = {"record": label, "record_spec": resolved, "components": comp, "T0": T0,
                        "alpha": alpha, "beta": beta, "engine": engine, "case": case,
                        **dict(zip(names, extra)), **dict.fromkeys(setting_names),
                        **dict(zip(own, sv))}
+                if spec.structures:
+                    run["structure"] = struct
+                    run["structure_spec"] = _resolve_structure(struct, Path(spec.base_dir))
                 run["key"] = run_key(run)
                 if run["key"] not in seen:
                     seen.add(run["key"])
@@ -481,7 +562,8 @@ def results_columns(spec: SweepSpec) -> list[str]:
     """Columns of results.csv: docs/interface.md's, the other parameters named in the spec, then
     ``cpu_s`` (CPU time of the run's thread [s]; below wall_s when the cores are shared) and
     ``key``."""
-    return [*CORE_COLUMNS, *(n for n in PARAMS if n in spec.params),
+    return [*CORE_COLUMNS, *(["structure"] if spec.structures else []),
+            *(n for n in PARAMS if n in spec.params),
             *(n for n in spec.params if "." in n), *STATUS_COLUMNS, *PEAK_KEYS, "cpu_s", "key"]
 
 
@@ -505,7 +587,7 @@ def _one_line(exc: BaseException) -> str:
 
 def _failed_row(run: dict, message: str, wall_s: float = float("nan"),
                 cpu_s: float = float("nan")) -> dict:
-    row = {k: v for k, v in run.items() if k != "record_spec"}
+    row = {k: v for k, v in run.items() if k not in ("record_spec", "structure_spec")}
     row.update(status=Status.FAILED.value, message=message, wall_s=wall_s, cpu_s=cpu_s)
     row.update({k: None for k in PEAK_KEYS})
     return row
@@ -520,13 +602,14 @@ def _run_one(run: dict, motion) -> dict:
         return _failed_row(run, _one_line(exc), time.perf_counter() - t0,
                            time.thread_time() - c0)
     wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    result = _engines.main_result(result)  # a frame's shared result: its global peaks
     if not result.success:
         return _failed_row(run, " ".join(str(result.message).split()) or "failed", wall, cpu)
     peaks = {k: result.peaks.get(k) for k in PEAK_KEYS}
     bad = [k for k, v in peaks.items() if v is None or not math.isfinite(float(v))]
     if bad:
         return _failed_row(run, f"non-finite peak(s) {', '.join(bad)}", wall, cpu)
-    row = {k: v for k, v in run.items() if k != "record_spec"}
+    row = {k: v for k, v in run.items() if k not in ("record_spec", "structure_spec")}
     row.update(status=Status.SUCCESS.value, message=" ".join(str(result.message).split()),
                wall_s=wall, cpu_s=cpu, **{k: float(v) for k, v in peaks.items()})
     return row
