@@ -164,7 +164,8 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
     out_dir : path
         Folder for the PNG files (created).
     """
-    ok = [r for r in rows if r.get("status") == "success"]
+    # spectra are over T0: a frame's rows (no T0, its description sets its periods) are not
+    ok = [r for r in rows if r.get("status") == "success" and r.get("T0") not in (None, "")]
     if len({_h(r["T0"]) for r in ok}) < 2:
         return []
     plt = _pyplot()
