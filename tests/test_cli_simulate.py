@@ -52,6 +52,7 @@ def test_simulate_writes_timeseries_and_summary(tmp_path, capsys):
     (["--reference", "rtol=2"], "rtol"),
     (["--reference", "bogus=1"], "bogus"),
     (["--mujoco", "timestep=1e-3"], "--mujoco"),
+    (["--engine", "mujoco", "--mujoco", "plan_radius=1.5"], "--mujoco plan_radius must be <"),
     (["--record", "/no/such/file.AT2"], "/no/such/file.AT2"),
     (["--ub0", "5"], "ub0"),
 ])

@@ -184,16 +184,28 @@ def frame_from_args(args: argparse.Namespace):
     return frame
 
 
+#: Library argument names of the commands' own options (besides the scenario fields).
+_OPTION_NAMES = ("out", "workers", "scheduler", "batch", "rrd", "against", "speed", "structure")
+
+
 def message_for_cli(exc: InputError) -> str:
-    """The error's message with library argument names written as flags."""
+    """The error's message with library argument names written as flags: a scenario field or
+    a command option as its flag (``components`` -> ``--components``), an engine setting
+    after its engine's option (``plan_radius`` -> ``--mujoco plan_radius``)."""
     msg = exc.message
     name = exc.argument
     known = {pi.name for cls in (*_SCENARIO_TYPES, RunSpec) for pi in describe(cls)}
+    known.update(_OPTION_NAMES)
     if name is None:
         first = msg.split(" ", 1)[0].rstrip(":")
         name = first if first in known else None
-    if name is not None and msg.startswith(name + " ") and "." not in name:
+    if name is None or not msg.startswith(name + " "):
+        return msg
+    if name in known:
         return flag_of(name) + msg[len(name):]
+    for engine, eng in engines.ENGINES.items():
+        if name in {pi.name for pi in describe(eng.settings_type())}:
+            return f"--{engine} {msg}"
     return msg
 
 

@@ -28,6 +28,8 @@ import math
 import mujoco
 import numpy as np
 
+from fps_mj.core.structure import ParameterError
+
 __all__ = [
     "cap_facets", "add_facet_dish", "add_hfield_dish", "add_sdf_dish", "add_tangent_dish",
     "lentil_vertices", "prism_vertices", "sdf_bowl_config", "tangent_pose",
@@ -40,7 +42,8 @@ SDF_BOWL_PLUGIN = "mujoco.sdf.bowl"
 
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise ParameterError(f"{name} must be a finite number > 0, got {value!r}",
+                             argument=name, value=value)
 
 
 def _default(spec: mujoco.MjSpec, name: str | None):
@@ -87,7 +90,8 @@ def cap_facets(*, radius: float, zc: float, plan_radius: float, facet_size: floa
                     ("facet_size", facet_size)):
         _check_positive(name, v)
     if plan_radius >= radius:
-        raise ValueError(f"plan_radius must be < radius ({radius!r}), got {plan_radius!r}")
+        raise ParameterError(f"plan_radius must be < the dish radius ({radius!r} m), got "
+                             f"{plan_radius!r}", argument="plan_radius", value=plan_radius)
     h = facet_size
     row = h * math.sqrt(3) / 2
     # lattice: vertex (i, j) at x = (i + j/2) h, y = j row; shift so an up-triangle's centroid
@@ -172,7 +176,8 @@ def add_hfield_dish(spec: mujoco.MjSpec, *, radius: float, zc: float, plan_radiu
                   ("facet_size", facet_size), ("thickness", thickness)):
         _check_positive(nm, v)
     if plan_radius >= radius:
-        raise ValueError(f"plan_radius must be < radius ({radius!r}), got {plan_radius!r}")
+        raise ParameterError(f"plan_radius must be < the dish radius ({radius!r} m), got "
+                             f"{plan_radius!r}", argument="plan_radius", value=plan_radius)
     n = 2 * int(math.ceil(plan_radius / facet_size)) + 1  # odd: a sample at the origin
     x = np.linspace(-plan_radius, plan_radius, n)
     X, Y = np.meshgrid(x, x)  # row index = y
@@ -222,7 +227,8 @@ def sdf_bowl_config(*, radius: float, plan_radius: float, thickness: float) -> d
     for nm, v in (("radius", radius), ("plan_radius", plan_radius), ("thickness", thickness)):
         _check_positive(nm, v)
     if plan_radius >= radius:
-        raise ValueError(f"plan_radius must be < radius ({radius!r}), got {plan_radius!r}")
+        raise ParameterError(f"plan_radius must be < the dish radius ({radius!r} m), got "
+                             f"{plan_radius!r}", argument="plan_radius", value=plan_radius)
     r = radius + thickness
     h = -math.sqrt(r * r - plan_radius * plan_radius)
     return {"height": repr(h), "radius": repr(r), "thickness": repr(thickness)}
