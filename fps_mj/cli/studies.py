@@ -81,9 +81,21 @@ def add_validate(sub) -> None:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
+    if args.frame:
+        from fps_mj.studies import frame_paper
+
+        records = (frame_paper.RECORDS if args.records is None
+                   else [r for r in args.records.split(",") if r])
+        out = frame_paper.write_report(args.out, records=records,
+                                       progress=lambda s: print(s, file=sys.stderr))
+        print(out)
+        return 0
     from fps_mj.studies import paper
 
-    structure = Structure(**{pi.name: getattr(args, pi.name) for pi in describe(Structure)})
+    if args.records is None:
+        args.records = ",".join(paper.RECORDS)
+    structure = Structure(**{pi.name: getattr(args, pi.name) for pi in describe(Structure)
+                             if pi.name != "T0"})  # T0 is the study's axis, not a flag
     out = paper.write_report(args.out, records=[r for r in args.records.split(",") if r],
                              structure=structure, components=args.components,
                              progress=lambda s: print(s, file=sys.stderr))
@@ -95,8 +107,14 @@ def add_paper(sub) -> None:
     p = sub.add_parser("paper", help="the paper's comparison of cases I-III against IV "
                                      "(writes paper_comparison.md)")
     p.add_argument("--out", default="docs", help="folder for paper_comparison.md")
-    p.add_argument("--records", default="corralitos,elcentro,pacoima",
-                   help="comma-separated record specs (default: the built-in three)")
+    p.add_argument("--records", default=None,
+                   help="comma-separated record specs (default: corralitos, elcentro, "
+                        "pacoima; with --frame every built-in record)")
+    p.add_argument("--frame", action="store_true",
+                   help="the four-storey frame instead (Figs. 12-13): exact against "
+                        "approximate model for frame4-fb and frame4-nofb, x and z; writes "
+                        "frame.md and frame/*.png (--components and the structure flags are "
+                        "not used)")
     p.add_argument("--components", default="xyz", help="ground-motion components that act")
     for pi in describe(Structure):
         if pi.name != "T0":  # T0 is the axis of the study
