@@ -67,9 +67,12 @@ def test_markdown_has_a_row_per_record_and_variant(res):
     for v in fp.VARIANTS:
         assert f"## {v}:" in text
     rows = [ln for ln in text.splitlines() if ln.startswith("| corralitos |")]
-    assert len(rows) == len(fp.VARIANTS) + 1  # one a variant, one in the records table
-    assert all(ln.count("|") == fp.TABLE_HEAD[0].count("|") for ln in rows[:2])
-    assert fp.TABLE_HEAD[0] in text
+    # two rows a variant (its two tables), one in the records table, one in the drift table
+    assert len(rows) == 2 * len(fp.VARIANTS) + 2
+    for head, _ in fp.TABLE_HEADS.values():
+        assert text.count(head) == len(fp.VARIANTS)
+        assert sum(ln.count("|") == head.count("|") for ln in rows) >= len(fp.VARIANTS)
+    assert "## Column drift: frame4-nofb over frame4-fb" in text
 
 
 def test_no_sliding_gives_no_deformation_difference():
@@ -79,9 +82,9 @@ def test_no_sliding_gives_no_deformation_difference():
                               duration=1.0)
     (row,) = res["rows"]
     assert row["ub_approx_m"] < fp.UB_MIN and np.isnan(row["ub_diff"])
-    (line,) = [ln for ln in fp.format_markdown(res).splitlines()
-               if ln.startswith("| at rest |") and "—" in ln]
-    assert "nan" not in line
+    lines = [ln for ln in fp.format_markdown(res).splitlines() if ln.startswith("| at rest |")]
+    assert len(lines) == 3  # the two tables and the records table
+    assert "| — |" in lines[0] and not any("nan" in ln for ln in lines)
 
 
 def test_write_report(tmp_path):

@@ -86,6 +86,10 @@ PAPER = {
 # --------------------------------------------------------------------------------------------
 
 
+#: Keys of a record dict that describe it rather than go to load_record.
+_NOT_LOAD_KEYS = ("spec", "label", "event", "station")
+
+
 def _record_entry(rec) -> dict:
     """A record as ``{"spec", "label", **load_record keywords}``."""
     if isinstance(rec, str):
@@ -107,13 +111,14 @@ def load_motion(rec, *, duration: float | None = None) -> tuple[str, gm.GroundMo
     ----------
     rec : str or dict
         A :func:`fps_mj.core.ground_motion.load_record` spec, or a dict with ``spec``, an
-        optional ``label`` and any other keywords of ``load_record`` (``units``, ``dt``,
-        ``scale``...).
+        optional ``label`` (default: the spec, or a path's last name), optional ``event`` and
+        ``station`` (for the report, when the files carry no header) and any other keywords
+        of ``load_record`` (``units``, ``dt``, ``scale``...).
     duration : float, optional
         Cut (or pad) the record to this length [s].
     """
     entry = _record_entry(rec)
-    kw = {k: v for k, v in entry.items() if k not in ("spec", "label")}
+    kw = {k: v for k, v in entry.items() if k not in _NOT_LOAD_KEYS}
     if duration is not None:
         kw["duration"] = duration
     return entry["label"], gm.load_record(entry["spec"], components=COMPONENTS, **kw)
@@ -249,6 +254,7 @@ def frame_comparison(records=RECORDS, variants=VARIANTS, *, duration: float | No
     """
     motions = [load_motion(r, duration=duration) for r in records]
     labels = [lb for lb, _ in motions]
+    meta = [_record_entry(r) for r in records]
     if len(set(labels)) != len(labels):
         raise gm.GroundMotionError(f"record labels must be unique, got {labels}",
                                    argument="records", value=labels)
@@ -262,7 +268,12 @@ def frame_comparison(records=RECORDS, variants=VARIANTS, *, duration: float | No
             rows.append({"variant": v, "record": label, **compare_models(exact, approx)})
             if label in keep_runs:
                 runs[(v, label)] = (exact, approx)
-    return {"rows": rows, "records": [_describe_motion(lb, m) for lb, m in motions],
+    described = []
+    for (lb, m), e in zip(motions, meta):
+        d = _describe_motion(lb, m)
+        d.update({k: e[k] for k in ("event", "station") if k in e})
+        described.append(d)
+    return {"rows": rows, "records": described,
             "runs": runs, "variants": list(variants)}
 
 
@@ -280,33 +291,67 @@ def _list(vals, fmt="{:.2f}") -> str:
                       for v in vals)
 
 
-def table_rows(res: dict, variant: str) -> list[str]:
-    """The markdown rows of the main table for one variant (one row a record)."""
+def table_rows(res: dict, variant: str, table: str = "global") -> list[str]:
+    """The markdown rows of one variant's table (one row a record): ``table`` is
+    ``"global"`` (deformation, base shear, N and uplift per bearing) or ``"columns"``
+    (column shear and drift per column); heads in :data:`TABLE_HEADS`."""
     out = []
     for r in res["rows"]:
         if r["variant"] != variant:
             continue
-        out.append(
-            f"| {r['record']} | {1000 * r['ub_exact_m']:.1f} / {1000 * r['ub_approx_m']:.1f} | "
-            f"{_pct(r['ub_diff'])} | {r['V_exact_over_msg']:.3f} / "
-            f"{r['V_approx_over_msg']:.3f} | {_pct(r['V_diff'])} | "
-            f"{_list(r['N_max_over_W'])} | {_list(r['N_min_over_W'])} | "
-            f"{_list(r['uplift_s'], '{:.3f}')} ({_list(r['liftoffs'], '{:d}')}) | "
-            f"{_list(r['Vc_exact_over_D'])} | {_list(r['Vc_approx_over_D'])} | "
-            f"{_list(r['Vc_ratio'])} | {_list(r['Vc_dyn_ratio'])} | "
-            f"{_list([1000 * d for d in r['drift_exact']], '{:.2f}')} | "
-            f"{_list(r['drift_ratio'])} |")
+        if table == "global":
+            out.append(
+                f"| {r['record']} | {1000 * r['ub_exact_m']:.1f} / "
+                f"{1000 * r['ub_approx_m']:.1f} | {_pct(r['ub_diff'])} | "
+                f"{r['V_exact_over_msg']:.3f} / {r['V_approx_over_msg']:.3f} | "
+                f"{_pct(r['V_diff'])} | {_list(r['N_max_over_W'])} | "
+                f"{_list(r['N_min_over_W'])} | {_list(r['uplift_s'], '{:.3f}')} | "
+                f"{_list(r['liftoffs'], '{:d}')} |")
+        else:
+            out.append(
+                f"| {r['record']} | {_list(r['Vc_exact_over_D'])} | "
+                f"{_list(r['Vc_approx_over_D'])} | {_list(r['Vc_ratio'])} | "
+                f"{_list(r['Vc_dyn_ratio'])} | "
+                f"{_list([1000 * d for d in r['drift_exact']], '{:.2f}')} | "
+                f"{_list([1000 * d for d in r['drift_approx']], '{:.2f}')} | "
+                f"{_list(r['drift_ratio'])} |")
     return out
 
 
-TABLE_HEAD = (
-    "| record | x isolator deformation exact / approx. [mm] | diff. | base shear / (m_s g) "
-    "exact / approx. | diff. | N max / W (1 / 2 / 3) | N min / W (1 / 2 / 3) | uplift [s] "
-    "(liftoffs) (1 / 2 / 3) | column shear / dead load, exact (1 / 2 / 3) | approx. | "
-    "ratio exact / approx. | ratio, exact without gravity thrust | column drift exact [‰] | "
-    "drift ratio exact / approx. |",
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-)
+#: Heads of the two tables of each variant; "1 / 2 / 3" are the bearings (and the columns
+#: standing on them).
+TABLE_HEADS = {
+    "global": (
+        "| record | x isolator deformation exact / approx. [mm] | diff. | base shear / "
+        "(m_s g) exact / approx. | diff. | N max / W (1 / 2 / 3) | N min / W (1 / 2 / 3) | "
+        "uplift [s] (1 / 2 / 3) | liftoffs (1 / 2 / 3) |",
+        "|---|---|---|---|---|---|---|---|---|"),
+    "columns": (
+        "| record | column shear / dead load, exact (1 / 2 / 3) | approx. | ratio exact / "
+        "approx. | ratio, exact without gravity thrust | column drift exact [‰] | approx. "
+        "[‰] | drift ratio exact / approx. |",
+        "|---|---|---|---|---|---|---|---|"),
+}
+
+
+def drift_rows(res: dict, fb: str = "frame4-fb", nofb: str = "frame4-nofb") -> list[str]:
+    """Markdown: the column drift without foundation beams over that with them, per record,
+    in each model (the paper: "almost 3 times larger" without)."""
+    rows = {(r["variant"], r["record"]): r for r in res["rows"]}
+    recs = [m["label"] for m in res["records"] if (fb, m["label"]) in rows
+            and (nofb, m["label"]) in rows]
+    if not recs:
+        return []
+    out = [f"## Column drift: {nofb} over {fb}", "",
+           "The largest drift of each column without foundation beams over that with them, in "
+           "the exact and in the approximate model (paper: almost 3 times larger without).", "",
+           "| record | exact (1 / 2 / 3) | approximate (1 / 2 / 3) |", "|---|---|---|"]
+    for rec in recs:
+        a, b = rows[(fb, rec)], rows[(nofb, rec)]
+        ex = _ratio(b["drift_exact"], a["drift_exact"])
+        ap = _ratio(b["drift_approx"], a["drift_approx"])
+        out.append(f"| {rec} | {_list(ex)} | {_list(ap)} |")
+    return out + [""]
 
 
 def _range(res, variant, key, *, records=None):
@@ -378,7 +423,10 @@ def format_markdown(res: dict, *, figures: dict | None = None, provenance: str =
                   f"{_list([w / 1e3 for w in r0['W_N']], '{:.1f}')} kN; column dead loads "
                   f"{_list([d / 1e3 for d in r0['dead_load_N']], '{:.1f}')} kN; static column "
                   f"shear (gravity thrust) {_list([s / 1e3 for s in r0['Vc_static_N']], '{:+.1f}')}"
-                  " kN.", "", *TABLE_HEAD, *table_rows(res, v), ""]
+                  " kN.", "", "Isolator deformation, base shear, normal force and uplift:", "",
+                  *TABLE_HEADS["global"], *table_rows(res, v, "global"), "",
+                  "Column base shear and drift of the columns standing on the bearings:", "",
+                  *TABLE_HEADS["columns"], *table_rows(res, v, "columns"), ""]
         lo, hi = _range(res, v, "ub_diff")
         blo, bhi = _range(res, v, "V_diff")
         nlo, nhi = _range(res, v, "N_max_over_W")
@@ -390,6 +438,7 @@ def format_markdown(res: dict, *, figures: dict | None = None, provenance: str =
                   f"{rlo:.2f} to {rhi:.2f} times the approximate model's.", ""]
         for path, caption in (figures or {}).get(v, []):
             lines += [f"![{caption}]({path})", "", f"*{caption}*", ""]
+    lines += drift_rows(res)
     lines += ["## Records", "",
               "| record | event | station | x, z | dt [s] | duration [s] | PGA x [g] | "
               "PGA z [g] |", "|---|---|---|---|---|---|---|---|"]
@@ -486,7 +535,7 @@ def plot_global(exact, approx, path, *, title: str, t_max: float | None = None) 
     axes[-1].set_xlim(*_t_window(exact, t_max))
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=90, pil_kwargs={"optimize": True})
     plt.close(fig)
     return Path(path)
 
@@ -529,7 +578,7 @@ def plot_forces(exact, approx, path, *, title: str, t_max: float | None = None) 
         if k == 0:
             ax.legend(loc="upper left", fontsize=7)
     fig.suptitle(title, fontsize=9)
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=90, pil_kwargs={"optimize": True})
     plt.close(fig)
     return Path(path)
 
