@@ -18,7 +18,7 @@ import pytest
 
 from rerun.chunk import RrdReader
 
-from fps_mj.results import Phase, SimulationResult, Status
+from fps_mj.results import PHASE_LABELS, Phase, SimulationResult, Status
 from fps_mj.scenario import G, Structure
 from viz import recording
 from viz.recording import (
@@ -86,17 +86,31 @@ def synthetic_result(structure: Structure, *, engine="reference", case="IV", dur
 
 
 RUN_ENTITIES = (
-    "world/slider", "world/base", "world/superstructure", "world/column", "world/trail",
-    "world/forces/normal", "world/forces/friction",
-    "plots/N_over_W", "plots/f_over_W/x", "plots/f_over_W/y", "plots/V_over_msg/x",
-    "plots/V_over_msg/y", "plots/ub/x", "plots/ub/y", "plots/phase", "phase",
+    "world/slider", "world/base", "world/post", "world/superstructure", "world/columns",
+    "world/trail", "world/forces/normal", "world/forces/normal/value", "world/forces/friction",
+    "force_plane/friction", "force_plane/path", "plots/N_over_W", "phase",
 )
+#: Entities of a run that moves in x and y (the synthetic orbit).
+PLANAR_ENTITIES = ("plots/f_over_W/x", "plots/f_over_W/y", "plots/V_over_msg/x",
+                   "plots/V_over_msg/y", "plots/ub/x", "plots/ub/y")
+
+
+def phases(data, entity, t_ns) -> np.ndarray:
+    """The phase code at each time of ``t_ns`` [ns], from the StateChange entity (the state
+    at a time is the last change at or before it)."""
+    cols = data[(entity, False)]
+    tc = time_ns(cols)
+    labels = cols["StateChange:state"].flatten().to_pylist()
+    order = np.argsort(tc, kind="stable")
+    tc, codes = tc[order], np.array([PHASE_LABELS.index(labels[i]) for i in order])
+    return codes[np.searchsorted(tc, t_ns, side="right") - 1]
 
 
 def check_run(data, name: str, result: SimulationResult, structure: Structure) -> None:
     """Entity paths exist; N/W, f/W, ub and phase equal the result's at the logged times."""
-    for e in RUN_ENTITIES:
+    for e in RUN_ENTITIES + PLANAR_ENTITIES:
         assert (f"/{name}/{e}", False) in data, f"missing /{name}/{e}"
+    assert (f"/{name}/status", True) in data
     t_ns, n_over_w = scalars(data, f"/{name}/plots/N_over_W")
     # Logged times: the result's samples, rounded to rerun's int64 ns.
     np.testing.assert_array_equal(t_ns, np.round(result.t * 1e9).astype(np.int64))
@@ -111,13 +125,63 @@ def check_run(data, name: str, result: SimulationResult, structure: Structure) -
     np.testing.assert_array_equal(vy, result.V[:, 1] / (structure.m_s * G))
     _, uby = scalars(data, f"/{name}/plots/ub/y")
     np.testing.assert_array_equal(uby, result.ub[:, 1])
-    _, ph = scalars(data, f"/{name}/plots/phase")
-    np.testing.assert_array_equal(ph, np.asarray(result.phase, dtype=float))
-    # Positions are stored as float32: the slider is the float32 cast of ub.
+    np.testing.assert_array_equal(phases(data, f"/{name}/phase", t_ns),
+                                  np.asarray(result.phase, dtype=int))
+    # Positions are stored as float32: the slider's centre is the float32 cast of ub plus one
+    # slider radius along the inward normal (it rests on the dish).
     cols = data[(f"/{name}/world/slider", False)]
     pos = np.asarray(cols["Points3D:positions"].flatten().flatten()).reshape(-1, 3)
     order = np.argsort(time_ns(cols), kind="stable")
-    np.testing.assert_array_equal(pos[order], result.ub.astype(np.float32))
+    expected = result.ub + recording.SLIDER_RADIUS * inward_normal(result.ub, structure.R)
+    np.testing.assert_allclose(pos[order], expected, rtol=0, atol=1e-6)  # float32 of < 2 m
+
+
+def inward_normal(q, R):
+    d = np.array([0.0, 0.0, R]) - q
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def read_blueprint(path) -> dict:
+    """The blueprint store of a .rrd: {"views": {view id: {...}}, "time_panel": {...}}.
+
+    Each view: class, name, queries (ViewContents), range (ScalarAxis), defaults and
+    overrides ({entity: {component: value}}) as read back.
+    """
+    reader = RrdReader(path)
+    views: dict = {}
+    panel: dict = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        batch = chunk.to_record_batch()
+        ep = chunk.entity_path
+        cols = {n: batch.column(n).to_pylist() for n in batch.schema.names
+                if ":" in n and not n.startswith("rerun.controls")}
+        if ep == "/time_panel":
+            panel.update({k: v[-1] for k, v in cols.items()})
+            continue
+        if not ep.startswith("/view/"):
+            continue
+        vid, _, rest = ep[len("/view/"):].partition("/")
+        v = views.setdefault(vid, {"queries": [], "defaults": {}, "overrides": {}})
+        if not rest:
+            v["class"] = cols["ViewBlueprint:class_identifier"][-1][0]
+            v["name"] = cols["ViewBlueprint:display_name"][-1][0]
+        elif rest == "ViewContents":
+            v["queries"] += [q for row in cols["ViewContents:query"] for q in row]
+        elif rest == "ScalarAxis":
+            v["range"] = cols["ScalarAxis:range"][-1][0]
+        elif rest == "defaults":
+            v["defaults"].update({k: x[-1] for k, x in cols.items()})
+        elif rest.startswith("ViewContents/overrides/"):
+            entity = "/" + rest[len("ViewContents/overrides/"):].rsplit("/visualizers", 1)[0]
+            v["overrides"].setdefault(entity, {}).update({k: x[-1] for k, x in cols.items()})
+    return {"views": views, "time_panel": panel}
+
+
+def query_matches(q: str, entities) -> bool:
+    if q.endswith("/**"):
+        prefix = q[:-3]
+        return any(e == prefix or e.startswith(prefix + "/") for e in entities)
+    return q in entities
 
 
 # --------------------------------------------------------------------------------------------
@@ -179,48 +243,133 @@ def test_two_runs_round_trip(tmp_path):
     np.testing.assert_array_equal(pos, dish_mesh(s.R, a)[0].astype(np.float32))
     assert ("/dish", False) not in data, "the dish is logged once, static"
 
-    # Flight markers: one liftoff and one impact per run, at N/W of that time.
+    # Flight markers: one liftoff and one impact per run, both drawn at N = 0 (a liftoff is
+    # where N reaches zero, an impact where it leaves it), in two different colours.
     for name, res in (("reference", ref), ("mujoco", muj)):
         t_lift, v_lift = scalars(data, f"/{name}/plots/events/liftoff")
-        t_imp, _ = scalars(data, f"/{name}/plots/events/impact")
+        t_imp, v_imp = scalars(data, f"/{name}/plots/events/impact")
         i_lift = np.flatnonzero(res.phase == Phase.FLIGHT)[0]
         assert t_lift.tolist() == [round(res.t[i_lift] * 1e9)]
-        assert v_lift.tolist() == [0.0]
         i_imp = np.flatnonzero(res.phase == Phase.FLIGHT)[-1] + 1
         assert t_imp.tolist() == [round(res.t[i_imp] * 1e9)]
+        assert v_lift.tolist() == [0.0] and v_imp.tolist() == [0.0]
+        colors = {k: data[(f"/{name}/plots/events/{k}", True)]["SeriesPoints:colors"]
+                  .flatten().to_pylist() for k in ("liftoff", "impact")}
+        assert colors["liftoff"] != colors["impact"]
+
+
+def test_no_entity_mixes_static_and_temporal_text_logs(tmp_path):
+    """A static TextLog row shadows the temporal rows of the same entity in the viewer: the
+    status is static on /<run>/status, the events temporal on /<run>/events."""
+    s = Structure()
+    res = synthetic_result(s, duration=3.0)
+    path = tmp_path / "t.rrd"
+    recording.save_single(res, s, path)
+    data = read_rrd(path)
+    static = {e for (e, st), cols in data.items() if st and "TextLog:text" in cols}
+    temporal = {e for (e, st), cols in data.items() if not st and "TextLog:text" in cols}
+    assert static == {"/reference/status"} and temporal == {"/reference/events"}
+    assert not static & temporal
+
+
+def test_events_hold_one_row_per_located_event_at_its_time(tmp_path):
+    import dataclasses
+
+    s = Structure()
+    located = [{"t": 0.5000000004, "kind": "slip"}, {"t": 2.0012, "kind": "liftoff"},
+               {"t": 2.2987, "kind": "impact", "N_after": 3.1e6}, {"t": 2.9, "kind": "stick"}]
+    res = dataclasses.replace(synthetic_result(s, duration=3.0), events=located)
+    path = tmp_path / "e.rrd"
+    recording.save_single(res, s, path)
+    data = read_rrd(path)
+    cols = data[("/reference/events", False)]
+    order = np.argsort(time_ns(cols), kind="stable")
+    texts = [cols["TextLog:text"].flatten().to_pylist()[i] for i in order]
+    assert time_ns(cols)[order].tolist() == [round(e["t"] * 1e9) for e in located]
+    assert [t.split(": ", 1)[1].split(" at ")[0] for t in texts] == [e["kind"] for e in located]
+    # The markers use the located times too, not the output samples.
+    t_lift, _ = scalars(data, "/reference/plots/events/liftoff")
+    assert t_lift.tolist() == [round(2.0012 * 1e9)]
+
+
+def test_plotted_series_use_min_max_aggregation(tmp_path):
+    """Averaging several samples per pixel draws an impact's 13 W spike near 10 W: every
+    plotted line is aggregated min-max, on its entity and in every plot's defaults."""
+    s = Structure()
+    path = tmp_path / "a.rrd"
+    recording.save_single(synthetic_result(s, duration=3.0), s, path)
+    data = read_rrd(path)
+    minmax = 5  # rerun.components.AggregationPolicy.MinMax
+    lines = [e for (e, st), cols in data.items() if st and "SeriesLines:names" in cols]
+    assert {"/reference/plots/N_over_W", "/reference/plots/f_over_W/x",
+            "/reference/plots/V_over_msg/y"} <= set(lines)
+    for e in lines:
+        assert data[(e, True)]["SeriesLines:aggregation_policy"].to_pylist() == [[minmax]], e
+    plots = [v for v in read_blueprint(path)["views"].values() if v["class"] == "TimeSeries"]
+    assert plots
+    for v in plots:
+        assert v["defaults"]["SeriesLines:aggregation_policy"] == [minmax], v["name"]
+
+
+def test_components_below_the_floor_are_not_plotted(tmp_path):
+    """A unidirectional run's y components are round-off: not logged, not in the blueprint;
+    every plot's y range holds its data and is at least ten floors wide."""
+    s = Structure()
+    res = synthetic_result(s, duration=3.0)
+    ub = res.ub.copy()
+    ub[:, 1] = 4e-14 * np.sin(res.t)  # the free vibration's ub_y: 4e-14 m
+    import dataclasses
+
+    res = dataclasses.replace(res, ub=ub, f=np.column_stack([res.f[:, 0], 8e-9 * res.t]))
+    path = tmp_path / "z.rrd"
+    recording.save_single(res, s, path)
+    data = read_rrd(path)
+    assert ("/reference/plots/ub/x", False) in data
+    assert ("/reference/plots/ub/y", False) not in data
+    assert ("/reference/plots/f_over_W/y", False) not in data
+    bp = read_blueprint(path)
+    queries = [q for v in bp["views"].values() for q in v["queries"]]
+    assert "/reference/plots/ub/y" not in queries and "/reference/plots/ub/x" in queries
+    for v in bp["views"].values():
+        if v["class"] != "TimeSeries":
+            continue
+        lo, hi = v["range"]
+        assert hi - lo >= 10 * recording.ZERO_FLOOR
+        for q in v["queries"]:
+            if (q, False) in data and "Scalars:scalars" in data[(q, False)]:
+                vals = scalars(data, q)[1]
+                assert lo < vals.min() and vals.max() < hi, (v["name"], q)
 
 
 def test_blueprint_in_the_file_points_at_logged_entities(tmp_path):
-    """The blueprint store: a 3-D view, the six plots, the phase timeline, and every content
-    expression names entities the recording has."""
+    """The blueprint store: a 3-D view, a plan view, the force plane, one plot per logged
+    quantity, the phase timeline and the events, each content expression naming entities the
+    recording has; the second run hidden in 3-D; the time panel paused at t = 0."""
     s = Structure()
     path = tmp_path / "bp.rrd"
-    # 3 s: long enough for the synthetic flight (2-2.3 s), so the event markers exist too.
-    recording.save_runs([("reference", synthetic_result(s, duration=3.0)),
-                         ("mujoco", synthetic_result(s, engine="mujoco", duration=3.0))], s, path)
-    reader = RrdReader(path)
+    # 3 s: long enough for the synthetic flight (2-2.3 s), so the vertical plot exists too.
+    runs = [("reference", synthetic_result(s, duration=3.0)),
+            ("mujoco", synthetic_result(s, engine="mujoco", duration=3.0))]
+    info = recording.save_runs(runs, s, path)
     entities = {e for e, _ in read_rrd(path)}
-    classes, queries = [], []
-    for chunk in reader.stream(store=reader.blueprints()[0]):
-        batch = chunk.to_record_batch()
-        if "ViewBlueprint:class_identifier" in batch.schema.names:
-            classes += batch.column("ViewBlueprint:class_identifier").flatten().to_pylist()
-        if "ViewContents:query" in batch.schema.names:
-            queries += [q for row in batch.column("ViewContents:query").to_pylist() for q in row]
-    from viz.blueprint import PLOTS
-
-    assert sorted(classes).count("TimeSeries") == len(PLOTS) == 6
-    assert {"3D", "StateTimeline", "TextLog", "TextDocument"} <= set(classes)
-    for q in queries:
-        if q.startswith("$origin"):
-            continue
-        if q.endswith("/**"):
-            prefix = q[:-3]
-            assert any(e == prefix or e.startswith(prefix + "/") for e in entities), q
-        else:
-            assert q in entities, q
+    bp = read_blueprint(path)
+    views = list(bp["views"].values())
+    classes = [v["class"] for v in views]
+    assert classes.count("TimeSeries") == len(info.plots) == 5  # N/W, f, V, ub, vertical
+    assert classes.count("3D") == 3  # the scene, the plan view, the force plane
+    assert {"StateTimeline", "TextLog", "TextDocument"} <= set(classes)
+    for v in views:
+        for q in v["queries"]:
+            if not q.startswith("$origin"):
+                assert query_matches(q, entities), (v["name"], q)
+    queries = [q for v in views for q in v["queries"]]
     for run in ("reference", "mujoco"):
         assert f"/{run}/plots/N_over_W" in queries and f"/{run}/world/**" in queries
+        assert f"/{run}/events" in queries and f"/{run}/status" in queries
+    scene = next(v for v in views if v["class"] == "3D" and "/mujoco/world/**" in v["queries"])
+    assert scene["overrides"] == {"/mujoco/world": {"EntityBehavior:visible": [False]}}
+    paused = 1  # rerun.blueprint.components.PlayState.Paused
+    assert bp["time_panel"]["TimePanelBlueprint:play_state"] == [paused]
 
 
 def test_force_arrows_and_bodies(tmp_path):
@@ -235,43 +384,93 @@ def test_force_arrows_and_bodies(tmp_path):
         order = np.argsort(time_ns(cols), kind="stable")
         return np.asarray(cols[comp].flatten().flatten(), dtype=float).reshape(-1, 3)[order]
 
+    n_hat = inward_normal(res.ub, s.R)
+    slider = res.ub + recording.SLIDER_RADIUS * n_hat
     normal = vecs("/reference/world/forces/normal", "Arrows3D:vectors")
-    # |arrow| = NORMAL_ARROW_SCALE N / W; float32 storage: relative 1e-6 (float32 eps 6e-8,
-    # times a few operations).
-    np.testing.assert_allclose(np.linalg.norm(normal, axis=1),
-                               recording.NORMAL_ARROW_SCALE * res.N / s.W, rtol=1e-6, atol=1e-7)
+    # |arrow| = NORMAL_ARROW_LENGTH log2(1 + N / W) along n; float32 storage: relative 1e-6
+    # (float32 eps 6e-8, times a few operations).
+    length = recording.NORMAL_ARROW_LENGTH * np.log2(1 + res.N / s.W)
+    np.testing.assert_allclose(np.linalg.norm(normal, axis=1), length, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(normal, n_hat * length[:, None], rtol=0, atol=1e-6)
+    origins = vecs("/reference/world/forces/normal", "Arrows3D:origins")
+    np.testing.assert_allclose(origins, slider, rtol=0, atol=1e-6)  # float32 of < 2 m
+    # The value as a label at the tip: N / W to two decimals.
+    cols = data[("/reference/world/forces/normal/value", False)]
+    order = np.argsort(time_ns(cols), kind="stable")
+    labels = [cols["Points3D:labels"].flatten().to_pylist()[i] for i in order]
+    assert labels == [f"N = {v:.2f} W" for v in res.N / s.W]
     fric = vecs("/reference/world/forces/friction", "Arrows3D:vectors")
     np.testing.assert_allclose(fric, res.f_mu / s.W * recording.FRICTION_ARROW_SCALE,
                                rtol=1e-6, atol=1e-7)
-    top = vecs("/reference/world/superstructure", "Boxes3D:centers")
-    np.testing.assert_allclose(top, res.ub + res.u + [0, 0, recording.STOREY_HEIGHT],
-                               rtol=0, atol=1e-6)  # float32 of values < 2 m: 1.2e-7 m
-    # The column joins the top of the base slab to the bottom of the superstructure slab.
-    cols = data[("/reference/world/column", False)]
-    order = np.argsort(time_ns(cols), kind="stable")
-    seg = np.asarray(cols["LineStrips3D:strips"].flatten().flatten().flatten(),
-                     dtype=float).reshape(-1, 2, 3)[order]
-    bottom = res.ub + [0, 0, recording.BASE_OFFSET + recording.BASE_HALF_SIZE[2]]
-    np.testing.assert_allclose(seg[:, 0], bottom, rtol=0, atol=1e-6)  # float32, as above
-    np.testing.assert_allclose(seg[:, 1], top - [0, 0, recording.SUPERSTRUCTURE_HALF_SIZE[2]],
-                               rtol=0, atol=1e-6)
-    # The trail ends at the slider's position at each update.
+    # The friction arrow starts at the slider's centre, one radius above the dish, so its
+    # straight shaft stays above the dish surface: over the 0.21 m of mu W the cap rises by
+    # at most 0.21^2 / (2 R) = 0.022 m < SLIDER_RADIUS (R = 1 m).
+    assert 0.21**2 / (2 * s.R) < recording.SLIDER_RADIUS
+    # The trail runs TRAIL_LIFT above the dish, along the normal.
     cols = data[("/reference/world/trail", False)]
-    t_upd = time_ns(cols)
     last = np.array([np.asarray(s_.values.flatten()).reshape(-1, 3)[-1]
                      for s_ in cols["LineStrips3D:strips"].flatten()])
-    idx = np.searchsorted(np.round(res.t * 1e9).astype(np.int64), t_upd)
-    np.testing.assert_array_equal(last, res.ub[idx].astype(np.float32))
-    # ... and before it holds earlier samples of the path only, in time order, each row a
-    # prefix of the next (the trail grows).
+    idx = np.searchsorted(np.round(res.t * 1e9).astype(np.int64), time_ns(cols))
+    lifted = res.ub + recording.TRAIL_LIFT * n_hat
+    np.testing.assert_allclose(last, lifted[idx], rtol=0, atol=1e-6)
+    # ... and before its end it holds earlier samples of the path only, in time order, each
+    # row a prefix of the next (the trail grows).
     rows = [np.asarray(s_.values.flatten()).reshape(-1, 3)
             for s_ in cols["LineStrips3D:strips"].flatten()]
-    ub32 = res.ub.astype(np.float32)
+    lifted32 = lifted.astype(np.float32)
     for k, (row, i) in enumerate(zip(rows, idx)):
-        earlier = [int(np.flatnonzero((ub32 == v).all(axis=1))[0]) for v in row[:-1]]
+        earlier = [int(np.flatnonzero((lifted32 == v).all(axis=1))[0]) for v in row[:-1]]
         assert earlier == sorted(earlier) and all(e < i for e in earlier)
         if k:
             np.testing.assert_array_equal(rows[k - 1][:-1], row[:len(rows[k - 1]) - 1])
+    # The superstructure sits at base + u + STOREY_HEIGHT; the four columns join the top of
+    # the base slab to the bottom of the superstructure, at the corners.
+    base = vecs("/reference/world/base", "Boxes3D:centers")
+    up = np.array([0, 0, 1.0])
+    np.testing.assert_allclose(
+        base, slider + (recording.SLIDER_RADIUS + recording.BASE_CLEARANCE
+                        + recording.BASE_HALF_SIZE[2]) * up, rtol=0, atol=1e-6)
+    top = vecs("/reference/world/superstructure", "Boxes3D:centers")
+    np.testing.assert_allclose(top, base - recording.BASE_HALF_SIZE[2] * up + res.u
+                               + recording.STOREY_HEIGHT * up, rtol=0, atol=1e-6)
+    cols = data[("/reference/world/columns", False)]
+    strips = cols["LineStrips3D:strips"]
+    assert all(len(row) == 4 for row in strips.to_pylist())
+    order = np.argsort(time_ns(cols), kind="stable")
+    seg = np.asarray(strips.flatten().flatten().flatten(), dtype=float).reshape(-1, 4, 2, 3)
+    seg = seg[order]
+    np.testing.assert_allclose(seg[:, :, 0].mean(axis=1),
+                               base + recording.BASE_HALF_SIZE[2] * up, atol=1e-6)
+    np.testing.assert_allclose(seg[:, :, 1].mean(axis=1),
+                               top - recording.SUPERSTRUCTURE_HALF_SIZE[2] * up, atol=1e-6)
+
+
+def test_flight_is_magnified_in_3d_only(tmp_path):
+    """flight_scale M draws the slider (M - 1) x gap further along the normal; the plots keep
+    the true values."""
+    s = Structure()
+    res = synthetic_result(s, duration=3.0)
+    ub = res.ub.copy()
+    flight = res.phase == Phase.FLIGHT
+    ub[flight, 2] += 0.01  # a 1 cm gap (on top of the dish's own height)
+    import dataclasses
+
+    res = dataclasses.replace(res, ub=ub)
+    path = tmp_path / "m.rrd"
+    recording.save_runs([("reference", res)], s, path, flight_scale=5.0)
+    data = read_rrd(path)
+    gap = recording.gap_above_dish(ub, s.R)
+    assert gap[flight].min() > 0.005 and np.abs(gap[~flight]).max() < 1e-12
+    n_hat = inward_normal(ub, s.R)
+    cols = data[("/reference/world/slider", False)]
+    pos = np.asarray(cols["Points3D:positions"].flatten().flatten()).reshape(-1, 3)
+    pos = pos[np.argsort(time_ns(cols), kind="stable")]
+    expected = ub + (4.0 * gap + recording.SLIDER_RADIUS)[:, None] * n_hat
+    np.testing.assert_allclose(pos, expected, rtol=0, atol=1e-6)  # float32 of < 2 m
+    _, g = scalars(data, "/reference/plots/vertical/gap")
+    np.testing.assert_array_equal(g, gap)
+    with pytest.raises(recording.VizError, match="flight_scale"):
+        recording.save_runs([("reference", res)], s, tmp_path / "n.rrd", flight_scale=0.5)
 
 
 def test_flight_events_from_phase_and_from_located_events():
@@ -279,6 +478,7 @@ def test_flight_events_from_phase_and_from_located_events():
     res = synthetic_result(s, duration=3.0)
     ev = recording.flight_events(res)
     assert [e["kind"] for e in ev] == ["liftoff", "impact"]
+    assert all(e["located"] is False for e in ev)
     located = [{"t": 2.0012, "kind": "liftoff"}, {"t": 0.5, "kind": "slip"},
                {"t": 2.2987, "kind": "impact"}]
     import dataclasses
@@ -299,7 +499,7 @@ def test_empty_and_failed_runs_are_logged(tmp_path):
     path = tmp_path / "f.rrd"
     recording.save_runs([("reference", res), ("mujoco", empty)], s, path)
     data = read_rrd(path)
-    text = data[("/mujoco/events", True)]["TextLog:text"].flatten().to_pylist()
+    text = data[("/mujoco/status", True)]["TextLog:text"].flatten().to_pylist()
     assert "diverged at t = 0" in text[0]
     assert ("/mujoco/plots/N_over_W", False) not in data
 
@@ -313,6 +513,23 @@ def test_bad_arguments_are_named(tmp_path):
         recording.save_runs([("a/b", res)], s, tmp_path / "x.rrd")
     with pytest.raises(recording.VizError, match="distinct"):
         recording.save_runs([("a", res), ("a", res)], s, tmp_path / "x.rrd")
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o027, 0o002])
+def test_rrd_gets_the_mode_of_the_umask(tmp_path, umask):
+    """The atomic write's temporary file may be created with a restrictive mode; the .rrd
+    ends with the mode a plain open() gives under the umask: 0o666 & ~umask."""
+    import os
+    import stat
+
+    s = Structure()
+    old = os.umask(umask)
+    try:
+        recording.save_single(synthetic_result(s, duration=0.5), s, tmp_path / "m.rrd")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "m.rrd").stat().st_mode) == 0o666 & ~umask
+    assert [p.name for p in tmp_path.iterdir()] == ["m.rrd"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -357,6 +574,52 @@ def test_conflicting_sinks_are_refused(tmp_path, capsys):
     assert "--save must name a .rrd file" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv", [["demo", "free", "--spawn"], ["demo", "free"],
+                                  ["view", "--record", "pulse", "--spawn"]])
+def test_spawn_without_a_display_exits_2(monkeypatch, capsys, argv):
+    """No DISPLAY / WAYLAND_DISPLAY: rerun would print a winit error and lose the recording
+    while the command exits 0. Refused before anything is computed, in one line."""
+    import viz.demos
+    from fps_mj.cli import main
+
+    monkeypatch.setattr("sys.platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(viz.demos, "run_demo", lambda *a, **k: pytest.fail("ran the demo"))
+    assert main(argv + ["--engines", "reference"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "no display" in err and "--save FILE.rrd" in err
+
+
+def test_connect_with_nothing_listening_exits_2(capsys):
+    import socket
+
+    from fps_mj.cli import main
+
+    with socket.socket() as s:  # a port nothing listens on: bound, then released
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    url = f"rerun+http://127.0.0.1:{port}/proxy"
+    assert main(["demo", "free", "--engines", "reference", "--connect", "--url", url]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert url in err and "--save FILE.rrd" in err
+    assert main(["demo", "free", "--connect", "--url", "http://x:1/proxy"]) == 2
+    assert "--url must look like" in capsys.readouterr().err
+
+
+def test_screenshot_shots_are_parsed_and_bad_ones_named():
+    from viz.screenshots import Shot, parse_shot
+
+    assert parse_shot("a_1@2.5") == Shot("a_1", 2.5)
+    assert parse_shot("b@start:0.5,0,1,0.9") == Shot("b", 0.0, (0.5, 0.0, 1.0, 0.9))
+    assert parse_shot("c@open").time is None and parse_shot("d@end").time == float("inf")
+    for bad in ("noat", "x@-1", "x@soon", "x@1:0,0,2,1", "x/y@1"):
+        with pytest.raises(ValueError, match="--shot"):
+            parse_shot(bad)
+
+
 # --------------------------------------------------------------------------------------------
 # real engines
 # --------------------------------------------------------------------------------------------
@@ -393,7 +656,7 @@ def test_simulate_rrd_logs_the_run_written_to_csv(tmp_path):
     t_ns, n_over_w = scalars(data, "/reference/plots/N_over_W")
     np.testing.assert_array_equal(t_ns, np.round(ts["t"] * 1e9).astype(np.int64))
     np.testing.assert_array_equal(n_over_w, ts["N"] / s.W)
-    for e in RUN_ENTITIES:
+    for e in RUN_ENTITIES + ("plots/ub/x", "plots/f_over_W/x"):
         assert (f"/reference/{e}", False) in data
     assert rc == 0, "the reference run of a 0.3 g pulse succeeds"
 
@@ -405,10 +668,21 @@ def _demo_engines() -> list[str]:
     return engines
 
 
+def about_entities(text: str, runs) -> set[str]:
+    """The entity paths a demo's ``about`` text names (in backticks), with ``<run>`` read as
+    each run's name."""
+    import re
+
+    named = set(re.findall(r"`(/[^`\s]+)`", text))
+    return {n.replace("<run>", r) for n in named for r in runs} if named else set()
+
+
 @needs_reference
 @pytest.mark.parametrize("engine", _demo_engines())
 def test_demos_show_what_the_readme_says(tmp_path, engine):
-    """Each demo runs, and its recording shows the behaviour its explanation points at."""
+    """Each demo runs, its recording shows the behaviour its explanation points at, every
+    entity its ``about`` text names is logged and in a view of the default layout, and it
+    opens playing in a loop from t = 0."""
     from fps_mj.cli import main
     from viz.demos import DEMOS
 
@@ -418,31 +692,57 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
         data = read_rrd(path)
         for e in RUN_ENTITIES:
             assert (f"/{engine}/{e}", False) in data, (name, e)
-        assert "Demo:" in data[("/about", True)]["TextDocument:text"].flatten()[0].as_py()
+        about = data[("/about", True)]["TextDocument:text"].flatten()[0].as_py()
+        assert "Demo:" in about
+        named = about_entities(about, [engine])
+        assert len(named) >= 3, (name, named)
+        entities = {e for e, _ in data}
+        bp = read_blueprint(path)
+        shown = [q for v in bp["views"].values() for q in v["queries"]]
+        for e in named:
+            assert e in entities, (name, e)
+            assert any(q == e or (q.endswith("/**") and e.startswith(q[:-3]))
+                       for q in shown), (name, e, "not in a view")
+        playing, loop_all = 2, 3  # PlayState.Playing, LoopMode.All
+        assert bp["time_panel"]["TimePanelBlueprint:play_state"] == [playing]
+        assert bp["time_panel"]["TimePanelBlueprint:loop_mode"] == [loop_all]
         s = demo.make_structure()
-        _, ph = scalars(data, f"/{engine}/plots/phase")
-        _, ubx = scalars(data, f"/{engine}/plots/ub/x")
-        _, ubh_y = scalars(data, f"/{engine}/plots/ub/y")
-        _, n_over_w = scalars(data, f"/{engine}/plots/N_over_W")
+        t_ns, n_over_w = scalars(data, f"/{engine}/plots/N_over_W")
+        ph = phases(data, f"/{engine}/phase", t_ns)
         if name == "free":
+            _, ubx = scalars(data, f"/{engine}/plots/ub/x")
+            # Unidirectional: ub_y is round-off (4e-14 m), not plotted.
+            assert (f"/{engine}/plots/ub/y", False) not in data
             # Slides, then ends within mu R of the centre (PHYSICS.md §7: stops once
             # |x| <= mu R).
             assert np.any(ph == Phase.SLIP)
-            assert math.hypot(ubx[-1], ubh_y[-1]) <= s.mu * s.R
+            assert abs(ubx[-1]) <= s.mu * s.R
             if engine == "reference":
                 # ... and sticks there for good. Not asserted for MuJoCo: its soft contact
                 # creeps after the stop (PHYSICS.md §4; about 0.3 mm/s in this demo), which
                 # its phase reports as slip; the README says so.
                 assert ph[-1] == Phase.STICK
+            # The envelope starts at A0 = |ub_x(0)| (0.2 m; MuJoCo's contact settles it by
+            # 2e-5 m) and falls 2 mu R per half cycle, T_half = pi sqrt(R / g); 1e-9 relative:
+            # its end time is stored rounded to the ns (0.5 ns in about 4 s, 1e-10).
+            t_env, env = scalars(data, "/guides/envelope/upper")
+            assert env[0] == abs(ubx[0]) and abs(env[0] - 0.2) < 1e-4
+            slope = (env[0] - env[1]) / ((t_env[1] - t_env[0]) * 1e-9)
+            assert slope == pytest.approx(2 * s.mu * s.R / (math.pi * math.sqrt(s.R / G)),
+                                          rel=1e-9)
         elif name == "stick-slip":
             # Sticks first, then breaks away, and sticks again at least once.
             assert ph[0] == Phase.STICK
             first_slip = np.flatnonzero(ph == Phase.SLIP)[0]
             assert np.any(ph[first_slip:] == Phase.STICK)
+            _, band = scalars(data, "/guides/stick")
+            assert np.isnan(band).any() and np.nanmax(np.abs(band)) == 0.0
         elif name == "orbit":
+            _, ubx = scalars(data, f"/{engine}/plots/ub/x")
+            _, uby = scalars(data, f"/{engine}/plots/ub/y")
             # Two components: the orbit is two-dimensional; 1 cm is far above round-off and
             # far below the Corralitos excursion (about 0.07-0.09 m in x and y).
-            assert np.abs(ubx).max() > 0.01 and np.abs(ubh_y).max() > 0.01
+            assert np.abs(ubx).max() > 0.01 and np.abs(uby).max() > 0.01
         elif name == "uplift":
             assert np.any(ph == Phase.FLIGHT)
             assert (f"/{engine}/plots/events/liftoff", False) in data
@@ -450,6 +750,11 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
             assert n_over_w.min() == 0.0
             # "many times W" at impact, as the explanation says: at least 3 W.
             assert n_over_w.max() > 3.0
+            # A vertical pulse: the horizontal plots are round-off, not drawn.
+            assert (f"/{engine}/plots/ub/x", False) not in data
+            _, gap = scalars(data, f"/{engine}/plots/vertical/gap")
+            # "by up to 7.7 cm": the gap's peak, to the 1 mm of the text's rounding.
+            assert abs(gap.max() - 0.077) < 1e-3
 
 
 @needs_reference
@@ -469,7 +774,13 @@ def test_view_logs_both_engines(tmp_path):
     data = read_rrd(path)
     for engine in ("reference", "mujoco"):
         result = run_engine(engine, "IV", s, motion, ub0=0.0, output_dt=0.005)
-        check_run(data, engine, result, s)
+        for e in RUN_ENTITIES + ("plots/ub/x", "plots/f_over_W/x"):
+            assert (f"/{engine}/{e}", False) in data
+        t_ns, n_over_w = scalars(data, f"/{engine}/plots/N_over_W")
+        np.testing.assert_array_equal(n_over_w, result.N / s.W)
+        _, ubx = scalars(data, f"/{engine}/plots/ub/x")
+        np.testing.assert_array_equal(ubx, result.ub[:, 0])
+        np.testing.assert_array_equal(phases(data, f"/{engine}/phase", t_ns), result.phase)
 
 
 def test_save_is_atomic(tmp_path, monkeypatch):

@@ -1,72 +1,234 @@
-"""The viewer layout, built in code: the 3-D scene beside the plots, ready to read when opened.
+"""The viewer layout, built in code: what a recording shows when it is opened.
 
-Each plot holds the same quantity of every run, so the engines can be compared line by line.
+:func:`build_blueprint` is the layout of ``fps-mj view`` and ``simulate --rrd``: the 3-D scene
+(with a plan view and the force plane in tabs) and the ``about`` text on the left, the plots,
+the phase and the events on the right. The teaching demos build their own from the same parts
+(:mod:`viz.demos`). Each plot holds the same quantity of every run, so the engines can be
+compared line by line; in 3-D the runs after the first are hidden at first (they coincide with
+the first and would z-fight), one click on their eye icon in the blueprint panel shows them.
+
+Every part takes the :class:`viz.recording.Contents` of the recording, so that a view only
+names entities that are logged and each plot's y range holds the data (with headroom for the
+legend) instead of autoscaling round-off.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
+import rerun as rr
 import rerun.blueprint as rrb
 
-#: The plots, in display order: (title, entity paths under ``/<run>/``).
-PLOTS = (
-    ("N / W", ("plots/N_over_W", "plots/events/**")),
-    ("f / W (isolator force)", ("plots/f_over_W/**",)),
-    ("V / (m_s g) (column shear)", ("plots/V_over_msg/**",)),
-    ("ub_x [m]", ("plots/ub/x",)),
-    ("ub_y [m]", ("plots/ub/y",)),
-    ("phase: 0 stick, 1 slip, 2 flight", ("plots/phase",)),
-)
+from .recording import AGGREGATION, PLOTS, RUN_COLORS, TIMELINE, ZERO_FLOOR, Contents
+
+#: Direction from the 3-D view's target to its eye: from the front right, about 30 degrees up.
+_EYE_DIRECTION = (0.55, -0.80, 0.56)
+#: Headroom of a plot's y range over its data, as a fraction of the data's span on each side
+#: (so that the top and bottom tick labels are not clipped).
+_PAD = 0.1
+#: Plots of quantities that swing about zero: their y range is symmetric (see y_range).
+_SYMMETRIC = ("f_over_W", "V_over_msg", "ub")
+#: Names of RUN_COLORS, for the plots' titles (the legends are off: they cover the data).
+COLOR_NAMES = ("blue", "orange", "green", "red", "purple")
 
 
-#: Direction from the 3-D view's target to its eye: from the front right, 20 degrees up.
-_EYE_DIRECTION = (0.55, -0.80, 0.30)
-
-
-def build_blueprint(run_names: Sequence[str], *, R: float = 1.0) -> rrb.Blueprint:
-    """The default blueprint for a recording written by :mod:`viz.recording`.
+def scene_view(info: Contents, *, name: str | None = None, show: Sequence[str] = (),
+               target_z: float = 0.3) -> rrb.Spatial3DView:
+    """The 3-D view of the dish and every run's bodies, framed on the bearing.
 
     Parameters
     ----------
-    run_names : sequence of str
-        The run tree names (``/<name>/...``) in the recording.
-    R : float
-        Dish radius [m]. Frames the 3-D view: the eye looks at the middle of the storey from
-        2 + 1.5 R metres away, so the view does not zoom out to fit a long force arrow at an
-        impact (N can reach many times W).
+    info : viz.recording.Contents
+    name : str, optional
+        The view's title (default ``3-D (ground frame): <first run>``).
+    show : sequence of str
+        Runs to show at first besides the first one; the others are hidden (one click shows
+        them).
+    target_z : float
+        Height of the point the eye looks at [m]: the bearing and the lower storey.
+    """
+    runs = list(info.runs)
+    target = (0.0, 0.0, target_z)
+    d = 1.5 + 1.6 * info.plan_radius
+    norm = math.sqrt(sum(c * c for c in _EYE_DIRECTION))
+    eye = tuple(t + d * c / norm for t, c in zip(target, _EYE_DIRECTION))
+    hidden = [r for r in runs[1:] if r not in show]
+    if name is None:
+        name = f"3-D (ground frame): {runs[0]}" + (f"; {', '.join(hidden)} hidden"
+                                                   if hidden else "")
+    return rrb.Spatial3DView(
+        name=name, origin="/",
+        contents=["/dish/**", *[f"/{r}/world/**" for r in runs]],
+        eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=(0, 0, 1)),
+        overrides={f"/{r}/world": rrb.EntityBehavior(visible=False) for r in hidden},
+    )
+
+
+def plan_view(info: Contents, *, name: str = "plan (from above): dish and trail"
+              ) -> rrb.Spatial3DView:
+    """The dish and the trails seen from straight above (x right, y up), framed on the
+    largest horizontal excursion (the slider is left out: it would hide the trail's end).
+    The runs after the first are hidden at first, as in 3-D (coinciding lines of two colours
+    draw as dashes)."""
+    runs = list(info.runs)
+    _, lo, hi = info.plots.get("ub", ((), 0.0, 0.0))
+    reach = max(1.3 * max(abs(lo), abs(hi)), 0.05)
+    return rrb.Spatial3DView(
+        name=name, origin="/",
+        contents=["/dish/**", *[f"/{r}/world/trail" for r in runs]],
+        overrides={f"/{r}/world/trail": rrb.EntityBehavior(visible=False) for r in runs[1:]},
+        eye_controls=rrb.EyeControls3D(position=(0.0, 0.0, 2.4 * reach),
+                                       look_target=(0.0, 0.0, 0.0), eye_up=(0, 1, 0)),
+        line_grid=rrb.LineGrid3D(visible=False),
+    )
+
+
+def force_plane_view(info: Contents, *, name: str | None = None) -> rrb.Spatial3DView:
+    """F_mu / W in plan, from above, with the friction circle of radius mu: the first run's
+    arrow and its path over the last second (the others hidden at first, as in 3-D)."""
+    from .recording import FORCE_PLANE_SCALE
+
+    r = info.mu * FORCE_PLANE_SCALE
+    if name is None:
+        name = f"force plane: F_mu/W of {info.runs[0]}, circle = friction limit mu = {info.mu:g}"
+    return rrb.Spatial3DView(
+        name=name, origin="/",
+        contents=["/force_plane/**", *[f"/{run}/force_plane/**" for run in info.runs]],
+        eye_controls=rrb.EyeControls3D(position=(0.0, 0.0, 2.8 * r), look_target=(0, 0, 0),
+                                       eye_up=(0, 1, 0)),
+        overrides={f"/{run}/force_plane": rrb.EntityBehavior(visible=False)
+                   for run in info.runs[1:]},
+        line_grid=rrb.LineGrid3D(visible=False),
+    )
+
+
+def nice_ceil(x: float) -> float:
+    """The smallest of 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 x 10^k that is >= x > 0."""
+    k = math.floor(math.log10(x))
+    for m in (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
+        if m * 10**k >= x * (1 - 1e-12):
+            return m * 10**k
+    return 10.0 ** (k + 1)
+
+
+def y_range(lo: float, hi: float, *, symmetric: bool = False) -> tuple[float, float]:
+    """A plot's y range for data in [lo, hi]: with headroom, and at least ten ZERO_FLOOR wide,
+    so that round-off is never autoscaled to fill the plot. ``symmetric``: [-m, m], m the
+    next round number (:func:`nice_ceil`) above 1.05 x the largest magnitude, so that the
+    axis can be labelled at +-m as well as 0."""
+    if symmetric:
+        m = max(abs(lo), abs(hi), 5 * ZERO_FLOOR)
+        m = nice_ceil(1.05 * m)
+        return -m, m
+    span = max(hi - lo, 10 * ZERO_FLOOR, 1e-3 * max(abs(lo), abs(hi)))
+    mid = 0.5 * (lo + hi)
+    lo, hi = mid - span / 2, mid + span / 2
+    return lo - _PAD * span, hi + _PAD * span
+
+
+def run_key(info: Contents) -> str:
+    """The colour key of the runs for a plot's title, e.g. ``blue reference, orange mujoco``."""
+    return ", ".join(f"{COLOR_NAMES[k % len(RUN_COLORS)]} {r}" for k, r in enumerate(info.runs))
+
+
+def plot_view(info: Contents, key: str, *, name: str | None = None,
+              extra: Sequence[str] = (), lo: float | None = None, hi: float | None = None
+              ) -> rrb.TimeSeriesView | None:
+    """The time series view of plot ``key`` of :data:`viz.recording.PLOTS`, or None when no
+    run logged a series of it.
+
+    Parameters
+    ----------
+    extra : sequence of str
+        More entities to draw in it (a demo's guides, the event markers).
+    lo, hi : float, optional
+        Values the y range must hold besides the data (a guide's level).
+    """
+    if key not in info.plots:
+        return None
+    paths, dlo, dhi = info.plots[key]
+    dlo = dlo if lo is None else min(dlo, lo)
+    dhi = dhi if hi is None else max(dhi, hi)
+    title = name or PLOTS[key][0]
+    two = len(PLOTS[key][2]) > 1 and any(p.endswith(("/y", "/gap")) for p in paths)
+    title += f"  ({run_key(info)}{'; y / gap lighter' if two else ''})"
+    return rrb.TimeSeriesView(
+        name=title, origin="/", contents=[*paths, *extra],
+        axis_y=rrb.ScalarAxis(range=y_range(dlo, dhi, symmetric=key in _SYMMETRIC),
+                              zoom_lock=False),
+        # No legend: it covers the data; the title gives the colours (hover shows names).
+        plot_legend=rrb.PlotLegend(visible=False),
+        # Every series of the view is aggregated min-max (the entities say so too): a pixel
+        # that holds several samples draws their range, so a peak is never averaged away.
+        defaults=[rr.SeriesLines(aggregation_policy=AGGREGATION)],
+    )
+
+
+def phase_view(info: Contents, *, name: str = "phase: stick grey, slip green, flight red"
+               ) -> rrb.StateTimelineView:
+    return rrb.StateTimelineView(name=name, origin="/",
+                                 contents=[f"/{r}/phase" for r in info.runs])
+
+
+def events_view(info: Contents, *, name: str = "events") -> rrb.TextLogView:
+    """Each run's status and its located events, in time order. Each row's text names its run
+    and time, so the time, entity path and log-level columns are hidden to leave the width
+    to the text."""
+    from rerun.blueprint import encodings as enc
+
+    return rrb.TextLogView(
+        name=name, origin="/",
+        contents=[f"/{r}/{e}" for r in info.runs for e in ("status", "events")],
+        columns=rrb.archetypes.TextLogColumns(
+            timeline_columns=[enc.TimelineColumn(timeline=TIMELINE, visible=False)],
+            text_log_columns=[enc.TextLogColumn(kind="entitypath", visible=False),
+                              enc.TextLogColumn(kind="body", visible=True),
+                              enc.TextLogColumn(kind="loglevel", visible=False)]))
+
+
+def about_view() -> rrb.TextDocumentView:
+    return rrb.TextDocumentView(name="about", origin="/about")
+
+
+def time_panel(*, loop: bool) -> rrb.TimePanel:
+    """The time panel at t = 0: playing in a loop (the demos), or paused (a run to study)."""
+    if loop:
+        return rrb.TimePanel(timeline=TIMELINE, play_state="playing", loop_mode="all",
+                             state="collapsed")
+    return rrb.TimePanel(timeline=TIMELINE, play_state="paused", state="collapsed")
+
+
+def standard_plots(info: Contents) -> list[rrb.TimeSeriesView]:
+    """N / W (with the liftoff and impact markers), f / W, V / (m_s g), ub and, for a run that
+    flies, the vertical plot: those with a logged series, in that order."""
+    views = [plot_view(info, "N_over_W", extra=info.markers, lo=0.0 if info.markers else None)]
+    views += [plot_view(info, k) for k in ("f_over_W", "V_over_msg", "ub", "vertical")]
+    return [v for v in views if v is not None]
+
+
+def build_blueprint(info: Contents, *, loop: bool = False) -> rrb.Blueprint:
+    """The default blueprint of a recording of :mod:`viz.recording` (``view``, ``simulate``).
+
+    Parameters
+    ----------
+    info : viz.recording.Contents
+        What the recording holds.
+    loop : bool
+        Play in a loop from t = 0 (True) or open paused at t = 0 (False).
 
     Returns
     -------
     rerun.blueprint.Blueprint
-        A 3-D view (with the legend text in a second tab) on the left, a 2-column grid of time
-        series plots and the phase state timeline on the right.
+        Left: the 3-D view (the plan view and the force plane in tabs) over the ``about``
+        text. Right: one plot per quantity, one above the other, then the phase state
+        timeline beside the events.
     """
-    runs = list(run_names)
-    target = (0.0, 0.0, 0.45)
-    d = 2.0 + 1.5 * R
-    norm = sum(c * c for c in _EYE_DIRECTION) ** 0.5
-    eye = tuple(t + d * c / norm for t, c in zip(target, _EYE_DIRECTION))
-    scene = rrb.Spatial3DView(
-        name="3-D (ground frame)", origin="/",
-        contents=["/dish/**", *[f"/{r}/world/**" for r in runs]],
-        eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=(0, 0, 1)),
-    )
-    about = rrb.TextDocumentView(name="about", origin="/about")
-    plots = [
-        rrb.TimeSeriesView(name=title, origin="/",
-                           contents=[f"/{r}/{c}" for r in runs for c in paths])
-        for title, paths in PLOTS
-    ]
-    states = rrb.StateTimelineView(name="phase", origin="/",
-                                   contents=[f"/{r}/phase" for r in runs])
-    events = rrb.TextLogView(name="events", origin="/", contents=[f"/{r}/events" for r in runs])
-    right = rrb.Vertical(
-        rrb.Grid(*plots, grid_columns=2),
-        rrb.Tabs(states, events),
-        row_shares=[5, 1],
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Tabs(scene, about), right, column_shares=[1, 1]),
-        collapse_panels=True,
-    )
+    plots = standard_plots(info)
+    left = rrb.Vertical(
+        rrb.Tabs(scene_view(info), plan_view(info), force_plane_view(info), active_tab=0),
+        about_view(), row_shares=[3, 1])
+    right = rrb.Vertical(*plots, rrb.Horizontal(phase_view(info), events_view(info)),
+                         row_shares=[3] * len(plots) + [2])
+    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[1, 1]),
+                         time_panel(loop=loop), collapse_panels=True)

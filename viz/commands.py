@@ -1,15 +1,20 @@
-"""The ``fps-mj view`` and ``fps-mj demo`` subcommands (../shared/INTERFACE.md).
+"""The ``fps-mj view`` and ``fps-mj demo`` subcommands.
 
 Both take rerun's own sink flags (``rerun.script_add_args``: ``--save FILE.rrd``, ``--connect``
 [``--url URL``], ``--serve``, ``--stdout``, ``--headless``) plus ``--spawn``. With no sink flag
-they spawn a viewer, as rerun's example scripts do. ``--save`` needs no display.
+they spawn a viewer, as rerun's example scripts do. ``--save`` needs no display. A sink that
+would lose the recording without a word (``--spawn`` with no display, ``--connect`` with nothing
+listening) is refused up front: exit 2 and a one-line error suggesting ``--save FILE.rrd``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import socket
 import sys
 from pathlib import Path
+from urllib.parse import urlsplit
 
 ENGINES = ("reference", "mujoco")
 
@@ -95,8 +100,70 @@ def _check_sink(args: argparse.Namespace) -> None:
         raise _CommandError("--url needs --connect")
 
 
+def _spawn_mode(args: argparse.Namespace) -> bool:
+    """Whether the flags ask to spawn a viewer (``--spawn``, or no sink flag without
+    ``--headless``)."""
+    if args.spawn:
+        return True
+    given = [f for f in _SINK_FLAGS if getattr(args, f, None) not in (None, False)]
+    return not given and not args.headless
+
+
+#: The address ``--connect`` uses without ``--url`` (rerun's default).
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+def _connect_address(url: str) -> tuple[str, int]:
+    """(host, port) of a ``rerun+http://host:port/proxy`` (or ``rerun://``, ``rerun+https://``)
+    URL; _CommandError naming --url if it is not one."""
+    parts = urlsplit(url)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in ("rerun", "rerun+http", "rerun+https") or not parts.hostname:
+        raise _CommandError(f"--url must look like {DEFAULT_CONNECT_URL}, got {url!r}")
+    if port is None:
+        port = 443 if parts.scheme == "rerun+https" else 9876
+    return parts.hostname, port
+
+
+def _check_viewer(args: argparse.Namespace) -> None:
+    """Refuse, before anything is computed, a sink that would lose the recording silently:
+    ``--spawn`` with no display to open a window on (rerun prints a winit error and the
+    command would exit 0), ``--connect`` with nothing listening at the address (rerun drops
+    the data without a word). Both suggest ``--save FILE.rrd``."""
+    if args.connect:
+        url = args.url or DEFAULT_CONNECT_URL
+        host, port = _connect_address(url)
+        try:
+            socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
+        except OSError:
+            raise _CommandError(
+                f"--connect: no rerun viewer is listening at {url}; start one with `rerun`, "
+                "or save the recording with --save FILE.rrd") from None
+    elif _spawn_mode(args) and _needs_display() and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        flag = "--spawn" if args.spawn else "spawning a viewer (no sink flag given)"
+        raise _CommandError(
+            f"{flag}: no display to open a viewer on (DISPLAY and WAYLAND_DISPLAY are unset); "
+            "save the recording with --save FILE.rrd and open it with `rerun FILE.rrd` "
+            "where there is one")
+
+
+#: How long ``--connect`` waits for the viewer's port to accept a connection [s].
+CONNECT_TIMEOUT_S = 2.0
+
+
+def _needs_display() -> bool:
+    """A native viewer needs an X11 or Wayland display on Linux and the BSDs (macOS and
+    Windows always have their own)."""
+    return sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd"))
+
+
 def _open_sink(args: argparse.Namespace, rec, blueprint) -> None:
-    """Attach the sink the flags ask for, as ``rerun.script_setup`` does, to ``rec``."""
+    """Attach the sink the flags ask for, as ``rerun.script_setup`` does, to ``rec``
+    (``--save`` is not one: it goes through the atomic :func:`viz.recording.save_runs`)."""
     import rerun as rr
 
     if args.stdout:
@@ -106,25 +173,9 @@ def _open_sink(args: argparse.Namespace, rec, blueprint) -> None:
         rr.serve_web_viewer(open_browser=True, connect_to=connect_to)
     elif args.connect:
         rec.connect_grpc(args.url, default_blueprint=blueprint)
-    elif args.save is not None:
-        Path(args.save).parent.mkdir(parents=True, exist_ok=True)
-        rec.save(args.save, default_blueprint=blueprint)
     elif args.spawn or not args.headless:
         rec.spawn(default_blueprint=blueprint)
     # --headless alone: nothing is shown or written (rerun's convention).
-
-
-def _open_recording(args, run_names, *, R: float, recording_name: str):
-    """A new recording with the sink of the flags attached; _CommandError if the sink fails."""
-    from .blueprint import build_blueprint
-    from .recording import new_recording
-
-    rec = new_recording(recording_name=recording_name)
-    try:
-        _open_sink(args, rec, build_blueprint(run_names, R=R))
-    except (RuntimeError, OSError) as exc:
-        raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
-    return rec
 
 
 def _sink_flag(args) -> str:
@@ -137,14 +188,29 @@ def _first_line(exc: BaseException) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
-def _log_and_close(args, rec, runs, structure, *, notes: str) -> None:
-    from .recording import log_runs
+def _send(args, runs, structure, *, blueprint, notes: str, recording_name: str,
+          guides=None, flight_scale: float = 1.0) -> None:
+    """Log the runs to the sink of the flags: ``--save`` atomically to the file, the others
+    through a stream. ``blueprint(contents)`` builds the layout; ``guides(rec)`` logs extras."""
+    from .recording import contents, log_runs, new_recording, save_runs
 
+    extra = None if guides is None else (lambda rec, info: guides(rec))
+    if args.save is not None:
+        save_runs(runs, structure, args.save, notes=notes, recording_name=recording_name,
+                  blueprint=blueprint, extra=extra, flight_scale=flight_scale)
+        return
+    rec = new_recording(recording_name=recording_name)
     try:
-        log_runs(rec, runs, structure, notes=notes)
+        try:
+            _open_sink(args, rec, blueprint(contents(runs, structure)))
+        except (RuntimeError, OSError) as exc:
+            raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
+        log_runs(rec, runs, structure, notes=notes, flight_scale=flight_scale)
+        if guides is not None:
+            guides(rec)
         try:
             rec.flush()
-        except RuntimeError as exc:  # e.g. --connect with no viewer listening
+        except RuntimeError as exc:  # e.g. the viewer went away while logging
             raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
         if args.serve:
             import rerun as rr
@@ -166,20 +232,19 @@ def _report(command: str, runs, args) -> int:
 def _cmd_view(args: argparse.Namespace) -> int:
     from fps_mj.cli import motion_from_args, run_engine, structure_from_args
 
+    from .blueprint import build_blueprint
+
     _check_sink(args)
     engines = _parse_engines(args.engines)
+    _check_viewer(args)
     structure = structure_from_args(args)
     motion = motion_from_args(args)
     label = f"record {args.record} ({args.components}), reference case {args.case}"
-    rec = _open_recording(args, engines, R=structure.R, recording_name=f"fps-mj view: {label}")
-    try:
-        runs = [(engine, run_engine(engine, args.case, structure, motion, ub0=args.ub0,
-                                    output_dt=args.output_dt))
-                for engine in engines]
-    except BaseException:
-        rec.disconnect()
-        raise
-    _log_and_close(args, rec, runs, structure, notes=f"# fps-mj view\n\n{label}\n")
+    runs = [(engine, run_engine(engine, args.case, structure, motion, ub0=args.ub0,
+                                output_dt=args.output_dt))
+            for engine in engines]
+    _send(args, runs, structure, blueprint=build_blueprint,
+          notes=f"# fps-mj view\n\n{label}\n", recording_name=f"fps-mj view: {label}")
     return _report("view", runs, args)
 
 
@@ -189,12 +254,11 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     _check_sink(args)
     demo = DEMOS[args.name]
     engines = _parse_engines(args.engines) if args.engines is not None else default_engines()
-    rec = _open_recording(args, engines, R=demo.make_structure().R,
-                          recording_name=f"fps-mj demo: {demo.title}")
-    try:
-        runs = run_demo(demo, engines=engines)
-    except BaseException:
-        rec.disconnect()
-        raise
-    _log_and_close(args, rec, runs, demo.make_structure(), notes=demo.notes)
+    _check_viewer(args)
+    runs = run_demo(demo, engines=engines)
+    structure = demo.make_structure()
+    _send(args, runs, structure, blueprint=demo.blueprint, notes=demo.notes,
+          recording_name=f"fps-mj demo: {demo.title}",
+          guides=lambda rec: demo.log_guides(rec, runs, structure),
+          flight_scale=demo.flight_scale)
     return _report("demo", runs, args)

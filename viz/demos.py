@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
+from collections.abc import Callable
 
-from fps_mj.results import SimulationResult
-from fps_mj.scenario import Structure
+import numpy as np
+
+from fps_mj.results import Phase, SimulationResult
+from fps_mj.scenario import G, Structure
 
 #: Sample interval of every demo's output [s] (the CLI default).
 OUTPUT_DT = 0.005
@@ -40,6 +44,14 @@ class Demo:
         Initial isolator displacement along x [m].
     reference_case : str
         Model case of the reference solver (``IV`` or ``physical``).
+    layout : callable, optional
+        ``layout(contents) -> rerun.blueprint.Blueprint``: the demo's own blueprint, made for
+        what it teaches (default: :func:`viz.blueprint.build_blueprint`, looping).
+    guides : callable, optional
+        ``guides(rec, runs, structure)``: logs the demo's reference lines and markers under
+        ``/guides`` (the free vibration's 2 mu R envelope, the stick-slip's +-mu, ...).
+    flight_scale : float
+        Magnification of the gap above the dish in the 3-D view (1: true scale).
     """
 
     name: str
@@ -50,6 +62,9 @@ class Demo:
     record_options: dict
     ub0: float = 0.0
     reference_case: str = "IV"
+    layout: Callable | None = None
+    guides: Callable | None = None
+    flight_scale: float = 1.0
 
     def make_structure(self) -> Structure:
         return Structure(**self.structure)
@@ -64,6 +79,17 @@ class Demo:
         """Markdown for the recording's ``about`` tab."""
         return f"# Demo: {self.title}\n\n{self.explanation}\n\n{MUJOCO_NOTE}\n"
 
+    def blueprint(self, info):
+        """The demo's blueprint for a recording holding ``info`` (viz.recording.Contents)."""
+        from .blueprint import build_blueprint
+
+        return (self.layout or (lambda i: build_blueprint(i, loop=True)))(info)
+
+    def log_guides(self, rec, runs, structure: Structure) -> None:
+        """Log the demo's guides (nothing when it has none)."""
+        if self.guides is not None:
+            self.guides(rec, runs, structure)
+
 
 #: Said with every demo: what the MuJoCo run shows differently, and why.
 MUJOCO_NOTE = (
@@ -73,64 +99,244 @@ MUJOCO_NOTE = (
 )
 
 
+# --------------------------------------------------------------------------------------------
+# Each demo's guides (reference lines under /guides) and its own layout
+# --------------------------------------------------------------------------------------------
+#: Colour of the guides: reference lines drawn under the data.
+GUIDE_COLOR = (110, 110, 110)
+#: Colour of the stick band on the stick-slip's f / W plot.
+STICK_BAND_COLOR = (215, 215, 215)
+#: Width of the stick band [ui points]: a band along f / W = 0 over each stick interval.
+STICK_BAND_WIDTH = 12.0
+
+
+def _line(rec, path, t, values, *, name, color=GUIDE_COLOR, width=1.0) -> None:
+    import rerun as rr
+
+    from .recording import time_column
+
+    rec.log(path, rr.SeriesLines(names=[name], colors=[color], widths=[width]), static=True)
+    rec.send_columns(path, indexes=[time_column(np.asarray(t, dtype=float))],
+                     columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+
+
+def free_vibration_guides(rec, runs, structure: Structure) -> None:
+    """The free vibration's guides on the ub plot, from the first run.
+
+    - ``/guides/envelope/{upper,lower}``: +-(A0 - 2 mu R t / T_half), the straight-line decay of
+      Coulomb friction (each half cycle, T_half = pi sqrt(R / g), takes 2 mu R off the
+      amplitude; PHYSICS.md §7), from t = 0 until it reaches mu R.
+    - ``/guides/stop_band/{upper,lower}``: +-mu R: once a reversal falls inside, it sticks.
+    - ``/guides/reversals``: the first run's located stops (its ``stick`` events) at ub_x.
+    """
+    import rerun as rr
+
+    from .recording import time_column
+
+    _, result = runs[0]
+    if not len(result.t):
+        return
+    R, mu = structure.R, structure.mu
+    a0 = abs(float(result.ub[0, 0]))
+    t_half = math.pi * math.sqrt(R / G)
+    t_end = float(result.t[-1])
+    t_stop = min(t_end, max(0.0, (a0 - mu * R) * t_half / (2 * mu * R)))
+    for sign, leaf in ((1, "upper"), (-1, "lower")):
+        _line(rec, f"/guides/envelope/{leaf}", [0.0, t_stop],
+              [sign * a0, sign * (a0 - 2 * mu * R * t_stop / t_half)],
+              name=f"{'+' if sign > 0 else '-'}(A0 - 2 mu R per half cycle)")
+        _line(rec, f"/guides/stop_band/{leaf}", [0.0, t_end], [sign * mu * R] * 2,
+              name=f"{'+' if sign > 0 else '-'}mu R = {sign * mu * R:g} m", color=(170, 170, 170))
+    stops = [e for e in result.events if e.get("kind") == "stick" and "ub_x" in e]
+    if stops:
+        rec.log("/guides/reversals", rr.SeriesPoints(
+            names=[f"stops ({runs[0][0]})"], markers=["circle"], colors=[(20, 20, 20)],
+            marker_sizes=[3.0]), static=True)
+        rec.send_columns("/guides/reversals",
+                         indexes=[time_column(np.array([e["t"] for e in stops]))],
+                         columns=rr.Scalars.columns(scalars=[e["ub_x"] for e in stops]))
+
+
+def stick_slip_guides(rec, runs, structure: Structure) -> None:
+    """The stick-slip's guides on the f / W plot, from the first run.
+
+    - ``/guides/mu/{plus,minus}``: f / W = +-mu, the friction limit (the pendulum term ub / R
+      comes on top while sliding).
+    - ``/guides/stick``: a grey band along f / W = 0 over each interval the first run sticks
+      (NaN elsewhere, which the viewer draws as a gap).
+    """
+    _, result = runs[0]
+    if not len(result.t):
+        return
+    t = np.asarray(result.t, dtype=float)
+    mu = structure.mu
+    _line(rec, "/guides/mu/plus", [t[0], t[-1]], [mu, mu], name=f"+mu = {mu:g}")
+    _line(rec, "/guides/mu/minus", [t[0], t[-1]], [-mu, -mu], name=f"-mu = {-mu:g}")
+    band = np.where(np.asarray(result.phase) == Phase.STICK, 0.0, np.nan)
+    _line(rec, "/guides/stick", t, band, name=f"stick ({runs[0][0]})", color=STICK_BAND_COLOR,
+          width=STICK_BAND_WIDTH)
+
+
+def _blueprint(left, left_shares, right, right_shares):
+    """A two-column layout and the demo's time panel (playing in a loop from t = 0); parts
+    that are None (a plot no run logged) are dropped with their shares."""
+    import rerun.blueprint as rrb
+
+    from .blueprint import time_panel
+
+    def column(parts, shares):
+        kept = [(p, s) for p, s in zip(parts, shares) if p is not None]
+        return rrb.Vertical(*[p for p, _ in kept], row_shares=[s for _, s in kept])
+
+    return rrb.Blueprint(
+        rrb.Horizontal(column(left, left_shares), column(right, right_shares),
+                       column_shares=[1, 1]),
+        time_panel(loop=True), collapse_panels=True)
+
+
+def free_vibration_layout(info):
+    """ub_x with the 2 mu R envelope, largest; f / W under it; the phase and the events; the
+    3-D view over the about text."""
+    import rerun.blueprint as rrb
+
+    from .blueprint import about_view, events_view, phase_view, plot_view, scene_view
+
+    return _blueprint(
+        [scene_view(info), about_view()], [3, 2],
+        [plot_view(info, "ub", name="ub_x [m]: grey +-(A0 - 2 mu R per half cycle), +-mu R; "
+                   "dots: stops", extra=["/guides/**"]),
+         plot_view(info, "f_over_W"),
+         rrb.Horizontal(phase_view(info), events_view(info), column_shares=[1, 1])], [5, 3, 2])
+
+
+def stick_slip_layout(info):
+    """f / W against +-mu with the stick intervals shaded, largest; ub and V under it."""
+    import rerun.blueprint as rrb
+
+    from .blueprint import about_view, events_view, phase_view, plot_view, scene_view
+
+    mu = info.mu
+    return _blueprint(
+        [scene_view(info), about_view()], [3, 2],
+        [plot_view(info, "f_over_W", name="f / W: thin lines +-mu, grey band where it sticks",
+                   extra=["/guides/**"], lo=-mu, hi=mu),
+         plot_view(info, "ub"), plot_view(info, "V_over_msg"),
+         rrb.Horizontal(phase_view(info), events_view(info))], [5, 2, 2, 2])
+
+
+def orbit_layout(info):
+    """The plan view (trail from above) over the force plane (F_mu on the friction circle);
+    ub and f / W, x and y together, on the right."""
+    import rerun.blueprint as rrb
+
+    from .blueprint import (
+        about_view, events_view, force_plane_view, phase_view, plan_view, plot_view, scene_view,
+    )
+
+    return _blueprint(
+        [rrb.Tabs(plan_view(info), scene_view(info), active_tab=0),
+         force_plane_view(info),
+         about_view()], [4, 3, 2],
+        [plot_view(info, "ub"), plot_view(info, "f_over_W"),
+         rrb.Horizontal(phase_view(info), events_view(info))], [4, 4, 2])
+
+
+def uplift_layout(info, *, flight_scale: float):
+    """N / W with the liftoff and impact markers, the gap and ub_z, the flight intervals and
+    the events; the 3-D view (its gap magnified) over the about text."""
+    from .blueprint import about_view, events_view, phase_view, plot_view, scene_view
+
+    return _blueprint(
+        [scene_view(info, name=f"3-D: the gap above the dish drawn x{flight_scale:g}"),
+         about_view()], [3, 2],
+        [plot_view(info, "N_over_W", name="N / W: liftoff (green) and impact (red) at N = 0",
+                   extra=info.markers, lo=0.0),
+         plot_view(info, "vertical"),
+         phase_view(info, name="phase: flight intervals in red"),
+         events_view(info)], [4, 3, 1.6, 1.6])
+
+
+#: The uplift demo's magnification of the gap in 3-D: a 7.7 cm flight draws 0.38 m.
+UPLIFT_FLIGHT_SCALE = 5.0
+
+
 DEMOS: dict[str, Demo] = {d.name: d for d in (
     Demo(
         name="free",
         title="free vibration of the pendulum",
         explanation=(
             "The base is released from rest at ub_x = 0.2 m with no ground motion (mu = 0.02) "
-            "and swings in the dish like a pendulum of length R. Look at ub_x: each half cycle "
-            "lasts about pi sqrt(R/g) = 1.0 s whatever the amplitude, and friction takes about "
-            "2 mu R = 0.04 m off each swing (a straight-line decay, not the exponential of "
-            "viscous damping); the slider stops for an instant at each reversal (phase 0) and "
-            "sticks for good once it is back within mu R = 0.02 m of the centre."
+            "and swings in the dish like a pendulum of length R. Look at the ub_x plot "
+            "(`/<run>/plots/ub/x`, top right): each half cycle lasts about pi sqrt(R/g) = 1.0 s "
+            "whatever the amplitude, and friction takes about 2 mu R = 0.04 m off each swing, "
+            "a straight-line decay between the grey envelope lines (`/guides/envelope/upper`, "
+            "`/guides/envelope/lower`), not the exponential of viscous damping. The black dots "
+            "(`/guides/reversals`) are the located stops: the slider stops for an instant at "
+            "each reversal (the grey stick slivers in the phase timeline) and sticks for good "
+            "once a reversal falls within mu R = 0.02 m of the centre, inside the light grey "
+            "band (`/guides/stop_band/upper`). In 3-D the slider rocks in the dish and the "
+            "crimson friction arrow flips at each reversal."
         ),
         structure=dict(mu=0.02),
         record="free", record_options=dict(duration=8.0), ub0=0.2,
+        layout=free_vibration_layout, guides=free_vibration_guides,
     ),
     Demo(
         name="stick-slip",
         title="stick-slip under a pulse",
         explanation=(
             "One full-sine cycle of ground acceleration, 0.25 g over 1 s along x. While the "
-            "demand stays below the friction limit the bearing sticks (phase 0) and the building "
-            "rides the ground as a fixed-base structure; once the isolator force f/W reaches "
-            "about mu = 0.07 it breaks away and slides (phase 1). Look at f/W: flat at +-mu "
-            "plus the pendulum's ub/R while sliding, and how the slider sticks again at each "
-            "velocity reversal, and at the end stays off centre (the residual displacement)."
+            "demand stays below the friction limit the bearing sticks and the building rides "
+            "the ground as a fixed-base structure; once the isolator force f/W reaches about "
+            "mu = 0.07 it breaks away and slides. Look at the f/W plot (`/<run>/plots/f_over_W/x`"
+            ", top right): the grey band along zero (`/guides/stick`) marks the sticking, the "
+            "thin lines (`/guides/mu/plus`, `/guides/mu/minus`) the limit +-mu; while sliding "
+            "f/W sits at +-mu plus the pendulum's ub/R. The slider sticks again at each "
+            "velocity reversal, and the ub plot (`/<run>/plots/ub/x`) ends off centre: the "
+            "residual displacement."
         ),
         structure=dict(),
         record="pulse",
         record_options=dict(pulse_axis="x", pulse_amp_g=0.25, pulse_period=1.0, duration=8.0),
+        layout=stick_slip_layout, guides=stick_slip_guides,
     ),
     Demo(
         name="orbit",
         title="bidirectional orbit under Corralitos (Loma Prieta 1989)",
         explanation=(
             "The two horizontal components of the Corralitos record act together, so the slider "
-            "traces an orbit in plan instead of a line. Look at the trail from above and at f/W: "
-            "friction opposes the velocity, not each axis separately, so the friction limit is "
-            "a circle of radius mu W and the x and y forces share it; this is why a "
-            "unidirectional analysis misjudges the peak displacement."
+            "traces an orbit in plan instead of a line: see its trail from above in the plan "
+            "view (`/<run>/world/trail`, top left). Friction opposes the velocity, not each "
+            "axis separately: in the force plane below it (`/<run>/force_plane/friction`) the "
+            "friction force F_mu/W runs round the circle of radius mu "
+            "(`/force_plane/limit`) while it slides, and stays inside it while it sticks, so "
+            "the x and y forces share one limit (the f/W plot, `/<run>/plots/f_over_W/y`). "
+            "This is why a unidirectional analysis misjudges the peak displacement."
         ),
         structure=dict(),
         record="corralitos", record_options=dict(components="xy", duration=20.0),
+        layout=orbit_layout,
     ),
     Demo(
         name="uplift",
         title="uplift and impact under a strong vertical pulse",
         explanation=(
-            "A full-sine vertical ground acceleration of 1.5 g over 0.6 s, with the gap model of "
-            "the physical case (the reference solver's 'physical' case and MuJoCo's contact). "
-            "When the ground drops faster than g the bearing unloads: N/W falls to zero, the "
-            "phase becomes flight (2) and the slider leaves the dish by a few centimetres. Look "
-            "for the liftoff and impact markers on N/W, the spike of N at each impact, many "
-            "times W, and the bounces that follow (restitution e = 0.9) before it settles."
+            "A full-sine vertical ground acceleration of 1.5 g over 0.6 s, with the gap model "
+            "(the reference solver's 'physical' case and MuJoCo's contact). When the ground "
+            "drops faster than g the bearing unloads: N/W falls to zero at the green liftoff "
+            "triangles (`/<run>/plots/events/liftoff`), the phase turns red (flight) and the "
+            "slider leaves the dish by up to 7.7 cm (the gap plot, `/<run>/plots/vertical/gap`; "
+            f"drawn x{UPLIFT_FLIGHT_SCALE:g} in 3-D). At each red impact triangle "
+            "(`/<run>/plots/events/impact`) N spikes to many times W (13 W at the first), and "
+            "the bounces follow (restitution e = 0.9) before it settles; the events list "
+            "(`/<run>/events`) gives each liftoff and impact time."
         ),
         structure=dict(),
         record="pulse",
         record_options=dict(pulse_axis="z", pulse_amp_g=1.5, pulse_period=0.6, duration=3.0),
         reference_case="physical",
+        layout=lambda info: uplift_layout(info, flight_scale=UPLIFT_FLIGHT_SCALE),
+        flight_scale=UPLIFT_FLIGHT_SCALE,
     ),
 )}
 

@@ -3,23 +3,35 @@
 One recording can hold several runs (the reference solver and MuJoCo, or two reference cases),
 each under its own entity tree, so that they can be compared in one viewer::
 
-    /dish                          the spherical sliding surface (static Mesh3D), shared
-    /about                         what is drawn and at what scale (static TextDocument)
-    /<run>/world/slider            the slider, at the base position q = ub (Points3D)
-    /<run>/world/base              the base slab, drawn just above the slider (Boxes3D)
+    /dish, /dish/rim               the spherical sliding surface (static Mesh3D) and its edge
+    /about                         what is drawn, at what scale, what to look at (TextDocument)
+    /force_plane/limit             the friction limit: a circle of radius mu [W] (static)
+    /guides/...                    a demo's reference lines and markers (see viz.demos)
+    /<run>/status                  the run's status and message (static TextLog)
+    /<run>/events                  one row per located event, at its time (temporal TextLog)
+    /<run>/world/slider            the slider, resting on the dish at q = ub (Points3D)
+    /<run>/world/base              the base slab, just above the slider (Boxes3D)
     /<run>/world/superstructure    the superstructure, at q + u + a storey offset (Boxes3D)
-    /<run>/world/column            the column from base to superstructure (LineStrips3D)
-    /<run>/world/trail             the slider's path traced so far (LineStrips3D, growing)
-    /<run>/world/forces/normal     the contact normal force N n on the base (Arrows3D)
+    /<run>/world/post              the post from the slider up to the base slab
+    /<run>/world/columns           four corner columns from base to superstructure
+    /<run>/world/trail             the slider's path traced so far, just above the dish
+    /<run>/world/forces/normal     the contact normal force N n on the base (Arrows3D), and
+    /<run>/world/forces/normal/value   its value N / W, as a label at the arrow's tip
     /<run>/world/forces/friction   the friction force F_mu on the base (Arrows3D)
+    /<run>/force_plane/friction    F_mu / W in plan, from the origin of the force plane
+    /<run>/force_plane/path        the path of F_mu / W over the last second
     /<run>/plots/N_over_W          N / W
     /<run>/plots/f_over_W/{x,y}    f / W, the isolator's restoring force
     /<run>/plots/V_over_msg/{x,y}  V / (m_s g), the base shear of the columns
     /<run>/plots/ub/{x,y}          ub_x, ub_y [m]
-    /<run>/plots/phase             phase code 0 stick, 1 slip, 2 flight (Scalars)
+    /<run>/plots/vertical/{ub_z,gap}   ub_z and the gap above the dish [m] (runs with flight)
+    /<run>/plots/events/{liftoff,impact}   markers on the N / W plot, at N = 0 (SeriesPoints)
     /<run>/phase                   the phase by name, at each change (StateChange)
-    /<run>/plots/events/{liftoff,impact}   markers at N / W on the N / W plot (SeriesPoints)
-    /<run>/events                  the events as text (TextLog)
+
+A plotted component whose peak is below :data:`ZERO_FLOOR` (1e-6 m or 1e-6 W) is round-off of a
+motion that does not happen in that direction (a unidirectional run's y axis) and is not
+logged: a flat line, or 1e-17 noise autoscaled to fill a plot, says nothing. The vertical plots
+are logged only for a run that flies.
 
 Every time-varying entity is on the ``time`` timeline (a duration, stored by rerun as int64
 nanoseconds: the logged time of sample i is ``round(t[i] * 1e9)`` ns). Scalars are stored as
@@ -27,8 +39,9 @@ float64 exactly as computed here (``N / W`` and so on). Positions and vectors ar
 rerun as float32. Whole series go out at once with ``send_columns``.
 
 The 3-D scene is drawn in the ground frame (the frame the results are written in: the dish does
-not move). The storey offset of the superstructure and the thickness of the slabs are for display
-only; they are not part of the model.
+not move). The storey offset of the superstructure, the slab sizes, the slider's radius and the
+lift of the trail are for display only; they are not part of the model. ``flight_scale``
+magnifies the gap above the dish (only it) for a run that flies; the view's title says so.
 
 A recording is for looking: ``.rrd`` has no compatibility guarantee across rerun releases. The
 numbers belong in ``timeseries.csv`` / ``summary.json``.
@@ -36,6 +49,7 @@ numbers belong in ``timeseries.csv`` / ``summary.json``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Sequence
@@ -52,20 +66,40 @@ APPLICATION_ID = "fps_mj"
 #: Name of the timeline every time-varying entity is logged on (a duration [s]).
 TIMELINE = "time"
 
-#: Arrow length per unit of force for the normal force [m / W]: N = W draws 0.3 m.
-NORMAL_ARROW_SCALE = 0.3
-#: Arrow length per unit of force for friction [m / W]: mu W = 0.07 W draws 0.21 m. Ten times the
-#: normal scale, because friction is a few per cent of W and would be invisible at 0.3 m / W.
+#: Length of the normal-force arrow per doubling of 1 + N / W [m]: the arrow is
+#: ``NORMAL_ARROW_LENGTH * log2(1 + N / W)`` long, so N = W draws 0.2 m, 3 W 0.4 m, 7 W 0.6 m
+#: and an impact of 13 W 0.76 m (still under the superstructure). Logarithmic, because N spans
+#: 0 to many times W; its value is written as the arrow's label.
+NORMAL_ARROW_LENGTH = 0.2
+#: Arrow length per unit of force for friction [m / W]: mu W = 0.07 W draws 0.21 m. Friction is
+#: a few per cent of W and would be invisible at the normal force's scale.
 FRICTION_ARROW_SCALE = 3.0
 #: Height of the superstructure above the base in the 3-D view [m]. Display only.
 STOREY_HEIGHT = 1.0
-#: Height of the base slab's centre above the slider in the 3-D view [m]. Display only.
-BASE_OFFSET = 0.06
-#: Half sizes of the base and superstructure slabs in the 3-D view [m]. Display only.
-BASE_HALF_SIZE = (0.15, 0.15, 0.03)
-SUPERSTRUCTURE_HALF_SIZE = (0.2, 0.2, 0.05)
-#: Radius of the slider sphere in the 3-D view [m]. Display only.
-SLIDER_RADIUS = 0.03
+#: Half sizes of the base and superstructure slabs in the 3-D view [m]. Display only: thin, and
+#: translucent (SLAB_ALPHA), so that the slider, the arrows and the trail show through them.
+BASE_HALF_SIZE = (0.08, 0.08, 0.01)
+SUPERSTRUCTURE_HALF_SIZE = (0.2, 0.2, 0.02)
+SLAB_ALPHA = 120
+#: Plan offset of the four corner columns from the slab centres [m]. Display only.
+COLUMN_OFFSET = 0.07
+#: Clearance between the slider's top and the base slab [m], bridged by a post. Display only:
+#: it keeps the slider in sight under the slab from the 3-D view's eye (about 30 degrees up).
+BASE_CLEARANCE = 0.08
+#: Radius of the slider sphere in the 3-D view [m]. Display only. Its centre is drawn one radius
+#: above the contact point q, along the dish normal, so that it rests on the dish.
+SLIDER_RADIUS = 0.035
+#: Lift of the trail above the contact point, along the dish normal [m] (display only: a trail
+#: on the surface itself flickers into the dish mesh).
+TRAIL_LIFT = 0.004
+#: Radius of the trail's line: negative, so in ui points (rerun's convention), the same thin
+#: line at any zoom (a radius in metres draws a band 1 cm wide in the plan view).
+TRAIL_WIDTH = -1.5
+
+#: A plotted component whose largest magnitude is below this floor (in the plot's unit: m, or
+#: W for the force ratios) is not logged: it is round-off, such as the y components of a
+#: unidirectional run (free vibration: ub_y peaks at 4e-14 m, f_y / W at 8e-9).
+ZERO_FLOOR = 1e-6
 
 #: Resolution of the dish mesh: rings in the radial direction and segments around.
 DISH_RINGS = 24
@@ -79,11 +113,25 @@ TRAIL_MAX_VERTICES = 400
 
 #: Colours of the runs, in the order they are logged (RGB).
 RUN_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189))
-_PHASE_COLORS = {Phase.STICK: (120, 120, 120), Phase.SLIP: (31, 160, 90),
-                 Phase.FLIGHT: (220, 40, 40)}
+#: Colours of the force arrows, the same for every run (the run is told by its bodies).
+NORMAL_COLOR = (130, 50, 190)
+FRICTION_COLOR = (200, 20, 60)
+PHASE_COLORS = {Phase.STICK: (120, 120, 120), Phase.SLIP: (31, 160, 90),
+                Phase.FLIGHT: (220, 40, 40)}
 
-#: Event kinds shown as markers on the N / W plot, and their marker shapes.
-MARKED_EVENTS = {"liftoff": "up", "impact": "down"}
+#: Event kinds shown as markers on the N / W plot: (marker shape, colour). Both happen at N = 0.
+MARKED_EVENTS = {"liftoff": ("up", (20, 150, 60)), "impact": ("down", (220, 30, 30))}
+
+#: The plots: key -> (title, unit, components). Components are (entity leaf, label).
+PLOTS = {
+    "N_over_W": ("N / W", "", (("", "N/W"),)),
+    "f_over_W": ("f / W (isolator force)", "", (("x", "f_x/W"), ("y", "f_y/W"))),
+    "V_over_msg": ("V / (m_s g) (column shear)", "", (("x", "V_x/(m_s g)"),
+                                                       ("y", "V_y/(m_s g)"))),
+    "ub": ("ub [m] (isolator displacement)", "m", (("x", "ub_x"), ("y", "ub_y"))),
+    "vertical": ("vertical: ub_z and the gap above the dish [m]", "m",
+                 (("ub_z", "ub_z"), ("gap", "gap"))),
+}
 
 
 class VizError(ValueError):
@@ -180,6 +228,118 @@ def _check_dish(R, plan_radius, rings, segments) -> None:
 
 
 # --------------------------------------------------------------------------------------------
+# What a recording holds (computed before logging, so that the blueprint can be built first)
+# --------------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Contents:
+    """What :func:`log_runs` logs for a set of runs: the blueprint is built from this.
+
+    Attributes
+    ----------
+    runs : tuple of str
+        The run tree names, in logging order.
+    plots : dict
+        Plot key of :data:`PLOTS` -> ``(entity paths, lo, hi)``: the logged series of that plot
+        over every run, and the range [lo, hi] of their values (in the plot's unit). A plot
+        with no series is left out.
+    markers : tuple of str
+        The liftoff / impact marker entities (``/<run>/plots/events/<kind>``).
+    flight : bool
+        Whether any run flies (its phase is FLIGHT at some sample).
+    duration : float
+        The longest run's last time [s].
+    R, mu : float
+        Dish radius [m] and friction coefficient of the structure.
+    plan_radius : float
+        Plan radius of the dish mesh [m].
+    """
+
+    runs: tuple
+    plots: dict
+    markers: tuple
+    flight: bool
+    duration: float
+    R: float
+    mu: float
+    plan_radius: float
+
+    def entities(self) -> set[str]:
+        """Every plotted entity path."""
+        return {p for paths, _, _ in self.plots.values() for p in paths} | set(self.markers)
+
+
+def plot_series(result: SimulationResult, structure: Structure) -> dict[str, tuple[str, str,
+                                                                                    np.ndarray]]:
+    """The series a run's plots show: ``{"plots/<key>/<leaf>": (plot key, label, (n,) values)}``.
+
+    N / W always; the other components only where their peak reaches :data:`ZERO_FLOOR`; the
+    vertical plot (ub_z and the gap above the dish, R - |C0 - q| [m]) only for a run that
+    flies. Empty for a run with no samples.
+    """
+    if not len(result.t):
+        return {}
+    W, msg_ = structure.W, structure.m_s * G
+    q = np.asarray(result.ub, dtype=float)
+    f = np.asarray(result.f, dtype=float)
+    V = np.asarray(result.V, dtype=float)
+    raw = {
+        "N_over_W": {"": np.asarray(result.N, dtype=float) / W},
+        "f_over_W": {"x": f[:, 0] / W, "y": f[:, 1] / W},
+        "V_over_msg": {"x": V[:, 0] / msg_, "y": V[:, 1] / msg_},
+        "ub": {"x": q[:, 0], "y": q[:, 1]},
+    }
+    if np.any(np.asarray(result.phase) == Phase.FLIGHT):
+        raw["vertical"] = {"ub_z": q[:, 2], "gap": gap_above_dish(q, structure.R)}
+    out = {}
+    for key, (_, _, comps) in PLOTS.items():
+        for leaf, label in comps:
+            if key not in raw:
+                continue
+            v = raw[key][leaf]
+            finite = v[np.isfinite(v)]
+            if key != "N_over_W" and (not finite.size or np.abs(finite).max() < ZERO_FLOOR):
+                continue
+            path = f"plots/{key}/{leaf}" if leaf else f"plots/{key}"
+            out[path] = (key, label, v)
+    return out
+
+
+def gap_above_dish(q: np.ndarray, R: float) -> np.ndarray:
+    """(n,) distance of the contact point q above the dish surface, R - |C0 - q| [m], C0 =
+    (0, 0, R) (PHYSICS.md §1): zero in contact, positive in flight."""
+    return R - np.linalg.norm(np.array([0.0, 0.0, R]) - q, axis=1)
+
+
+def contents(runs: Sequence[tuple[str, SimulationResult]], structure: Structure, *,
+             plan_radius: float | None = None) -> Contents:
+    """What :func:`log_runs` will log for ``runs`` (see :class:`Contents`)."""
+    _check_runs(runs)
+    plots: dict = {}
+    markers = []
+    flight = False
+    duration = 0.0
+    for name, result in runs:
+        for path, (key, _, v) in plot_series(result, structure).items():
+            paths, lo, hi = plots.get(key, ((), math.inf, -math.inf))
+            finite = v[np.isfinite(v)]
+            if finite.size:
+                lo, hi = min(lo, float(finite.min())), max(hi, float(finite.max()))
+            plots[key] = (paths + (f"/{name}/{path}",), lo, hi)
+        kinds = {e["kind"] for e in flight_events(result)}
+        markers += [f"/{name}/plots/events/{k}" for k in MARKED_EVENTS if k in kinds]
+        flight |= bool(np.any(np.asarray(result.phase) == Phase.FLIGHT))
+        if len(result.t):
+            duration = max(duration, float(result.t[-1]))
+    plots = {k: (p, lo if lo <= hi else 0.0, hi if lo <= hi else 0.0)
+             for k, (p, lo, hi) in plots.items()}
+    if plan_radius is None:
+        plan_radius = default_plan_radius(structure.R, [r for _, r in runs])
+    return Contents(runs=tuple(n for n, _ in runs), plots=plots, markers=tuple(markers),
+                    flight=flight, duration=duration, R=float(structure.R),
+                    mu=float(structure.mu), plan_radius=float(plan_radius))
+
+
+# --------------------------------------------------------------------------------------------
 # Recordings
 # --------------------------------------------------------------------------------------------
 def new_recording(*, recording_name: str | None = None) -> rr.RecordingStream:
@@ -190,19 +350,28 @@ def new_recording(*, recording_name: str | None = None) -> rr.RecordingStream:
     return rec
 
 
+#: Scale of the force plane [m per W]: the friction limit mu W = 0.07 W is a circle of 0.7 m.
+FORCE_PLANE_SCALE = 10.0
+#: The force plane's path shows the last this many seconds of F_mu / W [s].
+FORCE_PATH_WINDOW = 1.0
+
+
 def log_scene(rec: rr.RecordingStream, structure: Structure, *, plan_radius: float,
-              notes: str = "") -> None:
-    """Log what never changes: the axes convention, the dish mesh and the legend text.
+              notes: str = "", flight_scale: float = 1.0) -> None:
+    """Log what never changes: the axes convention, the dish mesh, the friction limit of the
+    force plane and the ``/about`` text.
 
     Parameters
     ----------
     rec : rerun.RecordingStream
     structure : fps_mj.scenario.Structure
-        Gives the dish radius R [m].
+        Gives the dish radius R [m] and the friction coefficient mu.
     plan_radius : float
         Radius of the dish in plan [m].
     notes : str
-        Extra markdown for the ``/about`` text (a demo's explanation).
+        Markdown put before the ``/about`` text (a demo's explanation).
+    flight_scale : float
+        Magnification of the gap above the dish in the 3-D view (said in the text).
     """
     vertices, triangles, normals = dish_mesh(structure.R, plan_radius)
     rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -216,25 +385,45 @@ def log_scene(rec: rr.RecordingStream, structure: Structure, *, plan_radius: flo
                            np.full_like(phi, rim_z)])
     rec.log("/dish/rim", rr.LineStrips3D([rim], colors=[(90, 100, 120)], radii=[0.004]),
             static=True)
-    rec.log("/about", rr.TextDocument(_about_text(structure, plan_radius, notes),
+    r = structure.mu * FORCE_PLANE_SCALE
+    circle = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.zeros_like(phi)])
+    axes = [np.array([[-1.5 * r, 0, 0], [1.5 * r, 0, 0]]),
+            np.array([[0, -1.5 * r, 0], [0, 1.5 * r, 0]])]
+    rec.log("/force_plane/limit", rr.LineStrips3D([circle], colors=[(80, 80, 80)], radii=[0.008]),
+            static=True)
+    rec.log("/force_plane/axes", rr.LineStrips3D(axes, colors=[(170, 170, 170)], radii=[0.003]),
+            static=True)
+    rec.log("/about", rr.TextDocument(about_text(structure, plan_radius, notes,
+                                                 flight_scale=flight_scale),
                                       media_type=rr.MediaType.MARKDOWN), static=True)
 
 
-def _about_text(structure: Structure, plan_radius: float, notes: str) -> str:
+def about_text(structure: Structure, plan_radius: float, notes: str = "", *,
+               flight_scale: float = 1.0) -> str:
+    """The markdown of ``/about``: ``notes`` (a demo's explanation), then what is drawn."""
+    flight = (f" The gap above the dish is drawn {flight_scale:g} times larger (only the gap)."
+              if flight_scale != 1 else "")
     text = (
         "## What is drawn\n\n"
-        f"- **Dish**: spherical cap of radius R = {structure.R:g} m (pendulum period "
-        f"{structure.isolated_period:.2f} s), drawn to a plan radius of {plan_radius:.2f} m.\n"
-        "- **Slider** (sphere): at the base position q = ub, relative to the ground; the trail is "
-        "its path so far.\n"
-        f"- **Base** (thin slab) just above the slider; **superstructure** (slab) at q + u + "
-        f"{STOREY_HEIGHT:g} m up. The storey height and slab sizes are for display only; u is "
-        "drawn at true scale.\n"
-        f"- **Arrows** at the slider: normal force N n at {NORMAL_ARROW_SCALE:g} m per W, "
-        f"friction F_mu at {FRICTION_ARROW_SCALE:g} m per W (ten times larger, to be readable).\n"
-        "- **Plots**: N/W, f/W (isolator force), V/(m_s g) (column shear), ub_x, ub_y, phase "
-        "(0 stick, 1 slip, 2 flight). Triangles on N/W mark liftoff (up) and impact (down).\n"
-        "- Everything is in the ground frame, z up, SI units.\n"
+        f"- **3-D** (ground frame, z up, SI units): the dish of radius R = {structure.R:g} m "
+        f"(pendulum period {structure.isolated_period:.2f} s) to a plan radius of "
+        f"{plan_radius:.2f} m; the **slider** (sphere) resting on it at q = ub; its **trail** "
+        "(the path so far); the thin translucent **base** slab on a post "
+        f"{BASE_CLEARANCE:g} m above the slider and the **superstructure** {STOREY_HEIGHT:g} m "
+        "up at q + u on four columns (post, storey height and slab sizes for display only, u "
+        f"at true scale).{flight}\n"
+        f"- **Arrows** at the slider: **normal force** N n (purple), "
+        f"{NORMAL_ARROW_LENGTH:g} m x log2(1 + N/W) long (W draws {NORMAL_ARROW_LENGTH:g} m, "
+        f"7 W {3 * NORMAL_ARROW_LENGTH:g} m), its value as the label; **friction** F_mu "
+        f"(crimson), {FRICTION_ARROW_SCALE:g} m per W.\n"
+        "- **Second engine**: drawn as wireframe and hidden in 3-D at first; show it with the "
+        "eye icon of its `world` entity in the blueprint panel. The plots hold every run.\n"
+        "- **Plots**: N/W, f/W (isolator force), V/(m_s g) (column shear) and ub [m] (x solid, "
+        "y lighter), with min-max aggregation so peaks are never averaged away; liftoff (green "
+        "up triangle) and impact (red down triangle) at N = 0 on N/W. Components whose peak is "
+        f"below {ZERO_FLOOR:g} (m or W) are round-off and not plotted.\n"
+        "- **phase**: stick (grey), slip (green), flight (red) per run; **events**: each "
+        "located event at its time.\n"
     )
     if notes:
         text = notes.rstrip() + "\n\n" + text
@@ -242,7 +431,8 @@ def _about_text(structure: Structure, plan_radius: float, notes: str) -> str:
 
 
 def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Structure, *,
-            name: str, color: Sequence[int] = RUN_COLORS[0]) -> None:
+            name: str, color: Sequence[int] = RUN_COLORS[0], wireframe: bool = False,
+            flight_scale: float = 1.0) -> None:
     """Log one run's time histories under ``/<name>/``.
 
     Parameters
@@ -250,89 +440,119 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     rec : rerun.RecordingStream
     result : fps_mj.results.SimulationResult
     structure : fps_mj.scenario.Structure
-        Gives W [N], m_s [kg] and R [m] for the normalisations and the normal direction.
+        Gives W [N], m_s [kg], R [m] and mu for the normalisations and the normal direction.
     name : str
         Root of this run's entity tree, e.g. ``"reference"`` or ``"mujoco"``.
     color : (3,) ints
         RGB colour of this run's bodies and plot lines.
+    wireframe : bool
+        Draw the slabs as wireframes (a second engine, drawn over the first without z-fight).
+    flight_scale : float
+        Magnification (>= 1) of the gap above the dish in the 3-D view; 1 draws true scale.
     """
     _check_name(name)
+    if not (isinstance(flight_scale, (int, float)) and math.isfinite(flight_scale)
+            and flight_scale >= 1):
+        raise VizError(f"flight_scale must be a finite number >= 1, got {flight_scale!r}")
     color = tuple(int(c) for c in color[:3])
-    lighter = tuple(int(c + (255 - c) * 0.45) for c in color)
+    lighter = tuple(int(c + (255 - c) * 0.5) for c in color)
     n = len(result.t)
     root = f"/{name}"
     label = _run_label(result)
     msg = f"{label}: status {result.status.value}"
     if result.message and result.message != result.status.value:
         msg += f": {result.message}"
-    rec.log(f"{root}/events", rr.TextLog(msg, level="INFO" if result.success else "ERROR"),
+    rec.log(f"{root}/status", rr.TextLog(msg, level="INFO" if result.success else "ERROR"),
             static=True)
     if n == 0:
         return
 
-    W, msg_ = structure.W, structure.m_s * G
+    W = structure.W
     t = np.asarray(result.t, dtype=float)
-    time = _time_column(t)
+    time = time_column(t)
     q = np.asarray(result.ub, dtype=float)  # (n x 3) base position, ground frame
     u = np.asarray(result.u, dtype=float)   # (n x 3) column deformation r - q
+    normal = _inward_normal(q, structure.R)
+    gap = gap_above_dish(q, structure.R)
+    q_draw = q + ((flight_scale - 1) * np.maximum(gap, 0.0))[:, None] * normal
 
     # --- 3-D bodies -----------------------------------------------------------------------
     w = f"{root}/world"
+    slider = q_draw + SLIDER_RADIUS * normal
     rec.log(f"{w}/slider", rr.Points3D.from_fields(radii=[SLIDER_RADIUS], colors=[color]),
             static=True)
-    rec.send_columns(f"{w}/slider", indexes=[time], columns=rr.Points3D.columns(positions=q))
-    base = q + np.array([0.0, 0.0, BASE_OFFSET])
-    rec.log(f"{w}/base", rr.Boxes3D.from_fields(half_sizes=[BASE_HALF_SIZE], colors=[lighter],
-                                                fill_mode="solid"), static=True)
+    rec.send_columns(f"{w}/slider", indexes=[time], columns=rr.Points3D.columns(positions=slider))
+    up = np.array([0.0, 0.0, 1.0])
+    base = slider + (SLIDER_RADIUS + BASE_CLEARANCE + BASE_HALF_SIZE[2]) * up
+    fill = "majorwireframe" if wireframe else "solid"
+    rec.log(f"{w}/base", rr.Boxes3D.from_fields(
+        half_sizes=[BASE_HALF_SIZE], colors=[(*lighter, 255 if wireframe else SLAB_ALPHA)],
+        fill_mode=fill), static=True)
     rec.send_columns(f"{w}/base", indexes=[time], columns=rr.Boxes3D.columns(centers=base))
-    top = q + u + np.array([0.0, 0.0, STOREY_HEIGHT])
-    rec.log(f"{w}/superstructure",
-            rr.Boxes3D.from_fields(half_sizes=[SUPERSTRUCTURE_HALF_SIZE], colors=[color],
-                                   fill_mode="solid"), static=True)
+    top = base - BASE_HALF_SIZE[2] * up + u + STOREY_HEIGHT * up
+    rec.log(f"{w}/superstructure", rr.Boxes3D.from_fields(
+        half_sizes=[SUPERSTRUCTURE_HALF_SIZE], colors=[(*color, 255 if wireframe else SLAB_ALPHA + 60)],
+        fill_mode=fill), static=True)
     rec.send_columns(f"{w}/superstructure", indexes=[time],
                      columns=rr.Boxes3D.columns(centers=top))
-    column = np.stack([base + [0, 0, BASE_HALF_SIZE[2]],
-                       top - [0, 0, SUPERSTRUCTURE_HALF_SIZE[2]]], axis=1)  # (n x 2 x 3)
-    rec.log(f"{w}/column", rr.LineStrips3D.from_fields(colors=[color], radii=[0.008]),
+    corners = COLUMN_OFFSET * np.array([[1, 1, 0], [-1, 1, 0], [-1, -1, 0], [1, -1, 0]])
+    lo = base + BASE_HALF_SIZE[2] * up  # top face of the base
+    hi = top - SUPERSTRUCTURE_HALF_SIZE[2] * up  # bottom face of the superstructure
+    cols = np.stack([lo[:, None, :] + corners, hi[:, None, :] + corners], axis=2)  # n x 4 x 2 x 3
+    rec.log(f"{w}/columns", rr.LineStrips3D.from_fields(colors=[color], radii=[0.006]),
             static=True)
-    rec.send_columns(f"{w}/column", indexes=[time], columns=rr.LineStrips3D.columns(
-        strips=_strips_array(column.reshape(-1, 3), np.arange(0, 2 * n + 1, 2))))
-    t_trail, strips = _growing_trail(t, q)
-    rec.log(f"{w}/trail", rr.LineStrips3D.from_fields(colors=[color], radii=[0.004]),
+    rec.send_columns(f"{w}/columns", indexes=[time], columns=rr.LineStrips3D.columns(
+        strips=_strips_array(cols.reshape(-1, 3), np.arange(0, 8 * n + 1, 2))
+    ).partition(lengths=np.full(n, 4)))
+    post = np.stack([slider, base - BASE_HALF_SIZE[2] * up], axis=1)  # n x 2 x 3
+    rec.log(f"{w}/post", rr.LineStrips3D.from_fields(colors=[color], radii=[0.01]), static=True)
+    rec.send_columns(f"{w}/post", indexes=[time], columns=rr.LineStrips3D.columns(
+        strips=_strips_array(post.reshape(-1, 3), np.arange(0, 2 * n + 1, 2))))
+    t_trail, strips = _growing_trail(t, q_draw + TRAIL_LIFT * normal)
+    rec.log(f"{w}/trail", rr.LineStrips3D.from_fields(colors=[color], radii=[TRAIL_WIDTH]),
             static=True)
-    rec.send_columns(f"{w}/trail", indexes=[_time_column(t_trail)],
+    rec.send_columns(f"{w}/trail", indexes=[time_column(t_trail)],
                      columns=rr.LineStrips3D.columns(strips=strips))
 
-    # --- contact forces on the base ---------------------------------------------------------
-    normal = _inward_normal(q, structure.R)
-    N = np.asarray(result.N, dtype=float)
-    rec.log(f"{w}/forces/normal", rr.Arrows3D.from_fields(colors=[(40, 40, 200)], radii=[0.006]),
+    # --- contact forces on the base, drawn from the slider's centre --------------------------
+    n_over_w = np.asarray(result.N, dtype=float) / W
+    length = NORMAL_ARROW_LENGTH * np.log2(1 + np.maximum(n_over_w, 0.0))
+    rec.log(f"{w}/forces/normal", rr.Arrows3D.from_fields(colors=[NORMAL_COLOR], radii=[0.008]),
             static=True)
     rec.send_columns(f"{w}/forces/normal", indexes=[time], columns=rr.Arrows3D.columns(
-        origins=q, vectors=normal * (N / W * NORMAL_ARROW_SCALE)[:, None]))
-    f_mu = np.asarray(result.f_mu, dtype=float)
+        origins=slider, vectors=normal * length[:, None]))
+    # Its value, written beside the arrow's tip (an arrow's own label sits over the slider).
+    rec.log(f"{w}/forces/normal/value", rr.Points3D.from_fields(
+        colors=[NORMAL_COLOR], radii=[0.004], show_labels=True), static=True)
+    rec.send_columns(f"{w}/forces/normal/value", indexes=[time], columns=rr.Points3D.columns(
+        positions=slider + normal * length[:, None],
+        labels=[f"N = {v:.2f} W" for v in n_over_w]))
+    f_mu = np.asarray(result.f_mu, dtype=float) / W
     rec.log(f"{w}/forces/friction",
-            rr.Arrows3D.from_fields(colors=[(200, 40, 40)], radii=[0.006]), static=True)
+            rr.Arrows3D.from_fields(colors=[FRICTION_COLOR], radii=[0.008]), static=True)
     rec.send_columns(f"{w}/forces/friction", indexes=[time], columns=rr.Arrows3D.columns(
-        origins=q, vectors=f_mu / W * FRICTION_ARROW_SCALE))
+        origins=slider, vectors=f_mu * FRICTION_ARROW_SCALE))
+
+    # --- the force plane: F_mu / W in plan against the friction limit -------------------------
+    fp = f"{root}/force_plane"
+    plane = np.column_stack([f_mu[:, 0], f_mu[:, 1], np.zeros(n)]) * FORCE_PLANE_SCALE
+    rec.log(f"{fp}/friction", rr.Arrows3D.from_fields(colors=[color], radii=[0.012]),
+            static=True)
+    rec.send_columns(f"{fp}/friction", indexes=[time], columns=rr.Arrows3D.columns(
+        origins=np.zeros((n, 3)), vectors=plane))
+    t_path, strips = _recent_trail(t, plane, FORCE_PATH_WINDOW)
+    rec.log(f"{fp}/path", rr.LineStrips3D.from_fields(colors=[lighter], radii=[0.006]),
+            static=True)
+    rec.send_columns(f"{fp}/path", indexes=[time_column(t_path)],
+                     columns=rr.LineStrips3D.columns(strips=strips))
 
     # --- plots --------------------------------------------------------------------------------
-    p = f"{root}/plots"
-    _scalars(rec, f"{p}/N_over_W", time, N / W, name=f"{label} N/W", color=color)
-    f = np.asarray(result.f, dtype=float)
-    V = np.asarray(result.V, dtype=float)
-    for j, axis in enumerate("xy"):
-        shade = color if axis == "x" else lighter
-        _scalars(rec, f"{p}/f_over_W/{axis}", time, f[:, j] / W, name=f"{label} f_{axis}/W",
-                 color=shade)
-        _scalars(rec, f"{p}/V_over_msg/{axis}", time, V[:, j] / msg_,
-                 name=f"{label} V_{axis}/(m_s g)", color=shade)
-        _scalars(rec, f"{p}/ub/{axis}", time, q[:, j], name=f"{label} ub_{axis} [m]", color=color)
+    for path, (key, comp, values) in plot_series(result, structure).items():
+        shade = lighter if path.endswith(("/y", "/gap")) else color
+        _scalars(rec, f"{root}/{path}", time, values, name=f"{label} {comp}", color=shade)
     phase = np.asarray(result.phase, dtype=int)
-    _scalars(rec, f"{p}/phase", time, phase.astype(float),
-             name=f"{label} phase (0 stick, 1 slip, 2 flight)", color=color)
     _log_phase_states(rec, f"{root}/phase", t, phase)
-    _log_events(rec, root, result, t, N / W, color=color)
+    _log_events(rec, root, result)
 
 
 def _run_label(result: SimulationResult) -> str:
@@ -347,14 +567,30 @@ def _check_name(name: str) -> None:
                        f"got {name!r}")
 
 
-def _time_column(t: np.ndarray) -> rr.TimeColumn:
+def _check_runs(runs) -> None:
+    if not runs:
+        raise VizError("runs must hold at least one (name, result) pair, got none")
+    names = [n for n, _ in runs]
+    for name in names:
+        _check_name(name)
+    if len(set(names)) != len(names):
+        raise VizError(f"run names must be distinct, got {names!r}")
+
+
+def time_column(t: np.ndarray) -> rr.TimeColumn:
     # Rounded to the nearest ns (rerun itself truncates float seconds * 1e9).
     ns = np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
     return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
 
 
+#: Aggregation of every plotted line when several samples fall on one pixel: min-max keeps
+#: the peaks (an average draws an impact of 13 W near 10 W).
+AGGREGATION = "minmax"
+
+
 def _scalars(rec, path, time, values, *, name, color) -> None:
-    rec.log(path, rr.SeriesLines(names=[name], colors=[color], widths=[1.5]), static=True)
+    rec.log(path, rr.SeriesLines(names=[name], colors=[color], widths=[1.5],
+                                 aggregation_policy=AGGREGATION), static=True)
     rec.send_columns(path, indexes=[time], columns=rr.Scalars.columns(scalars=values))
 
 
@@ -383,6 +619,20 @@ def _growing_trail(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, object]:
     return t[upd], _strips_array(p[idx], offsets)
 
 
+def _recent_trail(t: np.ndarray, p: np.ndarray, window: float) -> tuple[np.ndarray, object]:
+    """The path of the last ``window`` seconds at every sample (a comet tail), re-logged at up
+    to TRAIL_MAX_UPDATES times: row k holds ``p[i]`` for ``t[upd[k]] - window <= t[i] <=
+    t[upd[k]]``. Full resolution, so that a path along the friction circle is not cut into
+    chords across it."""
+    n = len(t)
+    upd = np.unique(np.linspace(0, n - 1, min(n, TRAIL_MAX_UPDATES)).round().astype(np.int64))
+    first = np.searchsorted(t, t[upd] - window, side="left")
+    counts = upd - first + 1
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    idx = np.repeat(first, counts) + (np.arange(offsets[-1]) - np.repeat(offsets[:-1], counts))
+    return t[upd], _strips_array(p[idx], offsets)
+
+
 def _strips_array(points: np.ndarray, offsets: np.ndarray):
     """Line strips as one arrow array of rerun's LineStrip3D type: strip k is
     ``points[offsets[k]:offsets[k + 1]]`` ((m x 3) points, (k + 1,) offsets). Vectorised:
@@ -403,18 +653,32 @@ def _log_phase_states(rec, path, t, phase) -> None:
     change = np.flatnonzero(np.r_[True, phase[1:] != phase[:-1]])
     rec.log(path, rr.StateConfiguration(
         values=list(PHASE_LABELS), labels=list(PHASE_LABELS),
-        colors=[_PHASE_COLORS[p] for p in Phase]), static=True)
+        colors=[PHASE_COLORS[p] for p in Phase]), static=True)
     labels = [PHASE_LABELS[int(c)] if 0 <= int(c) < len(PHASE_LABELS) else ""
               for c in phase[change]]
-    rec.send_columns(path, indexes=[_time_column(t[change])],
+    rec.send_columns(path, indexes=[time_column(t[change])],
                      columns=rr.StateChange.columns(state=labels))
+
+
+def phase_intervals(t: np.ndarray, phase: np.ndarray, which: Phase) -> list[tuple[float, float]]:
+    """The [start, end) intervals [s] of the output samples in phase ``which``: each starts at
+    its first such sample and ends at the next sample after its last (or at its last sample
+    when the run ends in it)."""
+    t = np.asarray(t, dtype=float)
+    inside = np.asarray(phase) == which
+    if not inside.any():
+        return []
+    edges = np.diff(np.r_[0, inside.astype(int), 0])
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(starts, ends)]
 
 
 def flight_events(result: SimulationResult) -> list[dict]:
     """Liftoff and impact events of a run: its located ``events`` of those kinds if it reports
-    any, else the phase changes into FLIGHT (liftoff) and out of it (impact) at output samples.
+    any, else the phase changes into FLIGHT (liftoff) and out of it (impact) at output samples
+    (marked ``"located": False``).
 
-    Returns a list of ``{"t": [s], "kind": "liftoff" | "impact"}`` in time order.
+    Returns a list of ``{"t": [s], "kind": "liftoff" | "impact", ...}`` in time order.
     """
     located = [e for e in result.events if e.get("kind") in MARKED_EVENTS]
     if located:
@@ -424,43 +688,63 @@ def flight_events(result: SimulationResult) -> list[dict]:
     out = []
     for i in np.flatnonzero(phase[1:] != phase[:-1]) + 1:
         if phase[i] == Phase.FLIGHT:
-            out.append({"t": float(t[i]), "kind": "liftoff"})
+            out.append({"t": float(t[i]), "kind": "liftoff", "located": False})
         elif phase[i - 1] == Phase.FLIGHT:
-            out.append({"t": float(t[i]), "kind": "impact"})
+            out.append({"t": float(t[i]), "kind": "impact", "located": False})
     return out
 
 
-def _log_events(rec, root, result, t, n_over_w, *, color) -> None:
+def event_rows(result: SimulationResult) -> list[tuple[float, str]]:
+    """The rows of ``/<run>/events``: ``(t [s], text)`` for each located event of the run, in
+    time order, plus the flight changes read from the output samples when it locates none."""
+    events = sorted(result.events, key=lambda e: e["t"])
+    if not any(e.get("kind") in MARKED_EVENTS for e in events):
+        events = sorted(events + flight_events(result), key=lambda e: e["t"])
+    rows = []
+    for e in events:
+        text = f"{_run_label(result)}: {e['kind']} at t = {e['t']:.4f} s"
+        if "N_after" in e and e["kind"] == "impact":
+            text += f" (N = {e['N_after']:.3g} N after)"
+        if e.get("located") is False:
+            text += " (at the output sample: not located)"
+        rows.append((float(e["t"]), text))
+    return rows
+
+
+def _log_events(rec, root, result) -> None:
     events = flight_events(result)
-    for kind, marker in MARKED_EVENTS.items():
+    for kind, (marker, color) in MARKED_EVENTS.items():
         te = np.array([e["t"] for e in events if e["kind"] == kind], dtype=float)
         if not te.size:
             continue
         path = f"{root}/plots/events/{kind}"
         rec.log(path, rr.SeriesPoints(names=[f"{_run_label(result)} {kind}"], markers=[marker],
-                                      colors=[color], marker_sizes=[6.0]), static=True)
-        rec.send_columns(path, indexes=[_time_column(te)],
-                         columns=rr.Scalars.columns(scalars=np.interp(te, t, n_over_w)))
-        rec.send_columns(f"{root}/events", indexes=[_time_column(te)],
-                         columns=rr.TextLog.columns(text=[f"{kind} at t = {x:.4f} s" for x in te]))
+                                      colors=[color], marker_sizes=[5.0]), static=True)
+        # Both happen at N = 0: a liftoff is where N reaches zero, an impact where it leaves it.
+        rec.send_columns(path, indexes=[time_column(te)],
+                         columns=rr.Scalars.columns(scalars=np.zeros(te.size)))
+    rows = event_rows(result)
+    if rows:
+        rec.send_columns(f"{root}/events", indexes=[time_column([t for t, _ in rows])],
+                         columns=rr.TextLog.columns(text=[x for _, x in rows],
+                                                    level=["INFO"] * len(rows)))
 
 
 # --------------------------------------------------------------------------------------------
 # Whole recordings
 # --------------------------------------------------------------------------------------------
 def log_runs(rec: rr.RecordingStream, runs: Sequence[tuple[str, SimulationResult]],
-             structure: Structure, *, plan_radius: float | None = None, notes: str = "") -> None:
-    """Log the scene and every ``(name, result)`` run into ``rec``, with RUN_COLORS in order."""
-    if not runs:
-        raise VizError("runs must hold at least one (name, result) pair, got none")
-    names = [n for n, _ in runs]
-    if len(set(names)) != len(names):
-        raise VizError(f"run names must be distinct, got {names!r}")
-    if plan_radius is None:
-        plan_radius = default_plan_radius(structure.R, [r for _, r in runs])
-    log_scene(rec, structure, plan_radius=plan_radius, notes=notes)
+             structure: Structure, *, plan_radius: float | None = None, notes: str = "",
+             flight_scale: float = 1.0) -> Contents:
+    """Log the scene and every ``(name, result)`` run into ``rec``, with RUN_COLORS in order
+    (the runs after the first as wireframes). Returns what was logged."""
+    info = contents(runs, structure, plan_radius=plan_radius)
+    log_scene(rec, structure, plan_radius=info.plan_radius, notes=notes,
+              flight_scale=flight_scale)
     for k, (name, result) in enumerate(runs):
-        log_run(rec, result, structure, name=name, color=RUN_COLORS[k % len(RUN_COLORS)])
+        log_run(rec, result, structure, name=name, color=RUN_COLORS[k % len(RUN_COLORS)],
+                wireframe=k > 0, flight_scale=flight_scale)
+    return info
 
 
 def run_name(result: SimulationResult) -> str:
@@ -468,33 +752,59 @@ def run_name(result: SimulationResult) -> str:
     return "".join(c if c.isalnum() or c in "_-" else "_" for c in str(result.engine)) or "run"
 
 
+def new_file_mode() -> int:
+    """The permission bits the process's umask gives a new file: ``0o666 & ~umask``."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure,
               path: str | os.PathLike, *, plan_radius: float | None = None, notes: str = "",
-              recording_name: str | None = None) -> None:
+              recording_name: str | None = None, blueprint=None, extra=None,
+              flight_scale: float = 1.0) -> Contents:
     """Write the runs to the ``.rrd`` file ``path``, with the blueprint. Needs no display.
 
     The file is written atomically (to a temporary file in the same folder, then renamed), as
     the other outputs are: it is complete when this returns, and an interrupted call leaves no
-    half-written ``path``.
+    half-written ``path``. It gets the mode the umask gives new files (``0o666 & ~umask``), as
+    a plain ``open`` would, whatever mode the temporary file was created with.
+
+    Parameters
+    ----------
+    blueprint : callable, optional
+        ``blueprint(contents) -> rerun.blueprint.Blueprint``; default
+        :func:`viz.blueprint.build_blueprint`.
+    extra : callable, optional
+        ``extra(rec, contents)``, called after the runs are logged (a demo's guides).
+    flight_scale : float
+        See :func:`log_run`.
     """
     from .blueprint import build_blueprint
 
     path = Path(path)
     if path.suffix != ".rrd":
         raise VizError(f"path must end in .rrd, got {str(path)!r}")
+    info = contents(runs, structure, plan_radius=plan_radius)
+    bp = (blueprint or build_blueprint)(info)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     rec = new_recording(recording_name=recording_name)
-    rec.save(tmp, default_blueprint=build_blueprint([n for n, _ in runs], R=structure.R))
+    rec.save(tmp, default_blueprint=bp)
     try:
-        log_runs(rec, runs, structure, plan_radius=plan_radius, notes=notes)
+        log_runs(rec, runs, structure, plan_radius=info.plan_radius, notes=notes,
+                 flight_scale=flight_scale)
+        if extra is not None:
+            extra(rec, info)
         rec.flush()
         rec.disconnect()  # closes the file sink: the footer is written
+        os.chmod(tmp, new_file_mode())
         os.replace(tmp, path)
     except BaseException:
         rec.disconnect()
         tmp.unlink(missing_ok=True)
         raise
+    return info
 
 
 def save_single(result: SimulationResult, structure: Structure, path: str | os.PathLike) -> None:
