@@ -27,6 +27,8 @@ _EYE_DIRECTION = (0.55, -0.80, 0.56)
 #: Headroom of a plot's y range over its data, as a fraction of the data's span on each side
 #: (so that the top and bottom tick labels are not clipped).
 _PAD = 0.1
+#: Margin of a symmetric y range beyond its round number m (see y_range).
+_EDGE = 1.08
 #: Plots of quantities that swing about zero: their y range is symmetric (see y_range).
 _SYMMETRIC = ("f_over_W", "V_over_msg", "ub")
 #: Names of RUN_COLORS, for the plots' titles (the legends are off: they cover the data).
@@ -34,7 +36,7 @@ COLOR_NAMES = ("blue", "orange", "green", "red", "purple")
 
 
 def scene_view(info: Contents, *, name: str | None = None, show: Sequence[str] = (),
-               target_z: float = 0.3) -> rrb.Spatial3DView:
+               target_z: float = 0.45) -> rrb.Spatial3DView:
     """The 3-D view of the dish and every run's bodies, framed on the bearing.
 
     Parameters
@@ -50,7 +52,7 @@ def scene_view(info: Contents, *, name: str | None = None, show: Sequence[str] =
     """
     runs = list(info.runs)
     target = (0.0, 0.0, target_z)
-    d = 1.5 + 1.6 * info.plan_radius
+    d = 1.4 + 1.6 * info.plan_radius
     norm = math.sqrt(sum(c * c for c in _EYE_DIRECTION))
     eye = tuple(t + d * c / norm for t, c in zip(target, _EYE_DIRECTION))
     hidden = [r for r in runs[1:] if r not in show]
@@ -114,13 +116,12 @@ def nice_ceil(x: float) -> float:
 
 def y_range(lo: float, hi: float, *, symmetric: bool = False) -> tuple[float, float]:
     """A plot's y range for data in [lo, hi]: with headroom, and at least ten ZERO_FLOOR wide,
-    so that round-off is never autoscaled to fill the plot. ``symmetric``: [-m, m], m the
-    next round number (:func:`nice_ceil`) above 1.05 x the largest magnitude, so that the
-    axis can be labelled at +-m as well as 0."""
+    so that round-off is never autoscaled to fill the plot. ``symmetric``: +-1.08 m, m the
+    next round number (:func:`nice_ceil`) above 1.02 x the largest magnitude, so that the
+    axis is labelled at +-m as well as 0 (the viewer leaves a label at the very edge out)."""
     if symmetric:
-        m = max(abs(lo), abs(hi), 5 * ZERO_FLOOR)
-        m = nice_ceil(1.05 * m)
-        return -m, m
+        m = nice_ceil(1.02 * max(abs(lo), abs(hi), 5 * ZERO_FLOOR))
+        return -_EDGE * m, _EDGE * m
     span = max(hi - lo, 10 * ZERO_FLOOR, 1e-3 * max(abs(lo), abs(hi)))
     mid = 0.5 * (lo + hi)
     lo, hi = mid - span / 2, mid + span / 2

@@ -107,9 +107,10 @@ DISH_SEGMENTS = 64
 
 #: The trail is re-logged at most this many times, each a polyline of at most
 #: ``TRAIL_MAX_VERTICES`` samples of the path so far plus the current position (bounded size:
-#: at most about 800 x 400 x 12 bytes ~ 4 MB whatever the duration).
-TRAIL_MAX_UPDATES = 800
-TRAIL_MAX_VERTICES = 400
+#: on average half the vertices per update, 400 x 400 x 12 bytes ~ 2 MB whatever the
+#: duration; 800 vertices keep the 20 s Corralitos orbit free of visible chords in plan).
+TRAIL_MAX_UPDATES = 400
+TRAIL_MAX_VERTICES = 800
 
 #: Colours of the runs, in the order they are logged (RGB).
 RUN_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189))
@@ -357,7 +358,7 @@ FORCE_PATH_WINDOW = 1.0
 
 
 def log_scene(rec: rr.RecordingStream, structure: Structure, *, plan_radius: float,
-              notes: str = "", flight_scale: float = 1.0) -> None:
+              notes: str = "", flight_scale: float = 1.0, runs: Sequence[str] = ()) -> None:
     """Log what never changes: the axes convention, the dish mesh, the friction limit of the
     force plane and the ``/about`` text.
 
@@ -372,6 +373,9 @@ def log_scene(rec: rr.RecordingStream, structure: Structure, *, plan_radius: flo
         Markdown put before the ``/about`` text (a demo's explanation).
     flight_scale : float
         Magnification of the gap above the dish in the 3-D view (said in the text).
+    runs : sequence of str
+        The run names, in logging order (the text says how the runs after the first are
+        drawn).
     """
     vertices, triangles, normals = dish_mesh(structure.R, plan_radius)
     rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -394,15 +398,19 @@ def log_scene(rec: rr.RecordingStream, structure: Structure, *, plan_radius: flo
     rec.log("/force_plane/axes", rr.LineStrips3D(axes, colors=[(170, 170, 170)], radii=[0.003]),
             static=True)
     rec.log("/about", rr.TextDocument(about_text(structure, plan_radius, notes,
-                                                 flight_scale=flight_scale),
+                                                 flight_scale=flight_scale, runs=runs),
                                       media_type=rr.MediaType.MARKDOWN), static=True)
 
 
 def about_text(structure: Structure, plan_radius: float, notes: str = "", *,
-               flight_scale: float = 1.0) -> str:
+               flight_scale: float = 1.0, runs: Sequence[str] = ()) -> str:
     """The markdown of ``/about``: ``notes`` (a demo's explanation), then what is drawn."""
     flight = (f" The gap above the dish is drawn {flight_scale:g} times larger (only the gap)."
               if flight_scale != 1 else "")
+    second = ("- **Other runs** (" + ", ".join(runs[1:]) + "): drawn as wireframes and hidden in "
+              "3-D at first (they coincide with the first and would z-fight); show one with the "
+              "eye icon of its `world` entity in the blueprint panel. The plots hold every run.\n"
+              if len(runs) > 1 else "")
     text = (
         "## What is drawn\n\n"
         f"- **3-D** (ground frame, z up, SI units): the dish of radius R = {structure.R:g} m "
@@ -416,18 +424,27 @@ def about_text(structure: Structure, plan_radius: float, notes: str = "", *,
         f"{NORMAL_ARROW_LENGTH:g} m x log2(1 + N/W) long (W draws {NORMAL_ARROW_LENGTH:g} m, "
         f"7 W {3 * NORMAL_ARROW_LENGTH:g} m), its value as the label; **friction** F_mu "
         f"(crimson), {FRICTION_ARROW_SCALE:g} m per W.\n"
-        "- **Second engine**: drawn as wireframe and hidden in 3-D at first; show it with the "
-        "eye icon of its `world` entity in the blueprint panel. The plots hold every run.\n"
-        "- **Plots**: N/W, f/W (isolator force), V/(m_s g) (column shear) and ub [m] (x solid, "
-        "y lighter), with min-max aggregation so peaks are never averaged away; liftoff (green "
-        "up triangle) and impact (red down triangle) at N = 0 on N/W. Components whose peak is "
-        f"below {ZERO_FLOOR:g} (m or W) are round-off and not plotted.\n"
+        f"{second}"
+        "- **Plan view**: the dish and the trail from straight above. **Force plane**: F_mu/W "
+        f"in plan ({FORCE_PLANE_SCALE:g} m per W) against the friction limit, the circle of "
+        "radius mu.\n"
+        "- **Plots**: N/W, f/W (isolator force), V/(m_s g) (column shear), ub [m] (x solid, "
+        "y lighter) and, for a run that flies, ub_z and the gap above the dish; min-max "
+        "aggregation, so peaks are never averaged away; liftoff (green up triangle) and impact "
+        "(red down triangle) at N = 0 on N/W. Components whose peak is below "
+        f"{_sci(ZERO_FLOOR)} (m or W) are round-off and not plotted.\n"
         "- **phase**: stick (grey), slip (green), flight (red) per run; **events**: each "
         "located event at its time.\n"
     )
     if notes:
         text = notes.rstrip() + "\n\n" + text
     return text
+
+
+def _sci(x: float) -> str:
+    """1e-06 -> '1e-6'."""
+    mant, _, exp = f"{x:.0e}".partition("e")
+    return f"{mant}e{int(exp)}"
 
 
 def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Structure, *,
@@ -740,7 +757,7 @@ def log_runs(rec: rr.RecordingStream, runs: Sequence[tuple[str, SimulationResult
     (the runs after the first as wireframes). Returns what was logged."""
     info = contents(runs, structure, plan_radius=plan_radius)
     log_scene(rec, structure, plan_radius=info.plan_radius, notes=notes,
-              flight_scale=flight_scale)
+              flight_scale=flight_scale, runs=info.runs)
     for k, (name, result) in enumerate(runs):
         log_run(rec, result, structure, name=name, color=RUN_COLORS[k % len(RUN_COLORS)],
                 wireframe=k > 0, flight_scale=flight_scale)
