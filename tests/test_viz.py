@@ -394,11 +394,15 @@ def test_force_arrows_and_bodies(tmp_path):
     np.testing.assert_allclose(normal, n_hat * length[:, None], rtol=0, atol=1e-6)
     origins = vecs("/reference/world/forces/normal", "Arrows3D:origins")
     np.testing.assert_allclose(origins, slider, rtol=0, atol=1e-6)  # float32 of < 2 m
-    # The value as a label at the tip: N / W to two decimals.
+    # The value as a label at the tip (no higher than NORMAL_LABEL_MAX_HEIGHT above the
+    # slider): N / W to two decimals.
     cols = data[("/reference/world/forces/normal/value", False)]
     order = np.argsort(time_ns(cols), kind="stable")
     labels = [cols["Points3D:labels"].flatten().to_pylist()[i] for i in order]
     assert labels == [f"N = {v:.2f} W" for v in res.N / s.W]
+    at = vecs("/reference/world/forces/normal/value", "Points3D:positions")
+    rise = np.minimum(length, recording.NORMAL_LABEL_MAX_HEIGHT)
+    np.testing.assert_allclose(at, slider + n_hat * rise[:, None], rtol=0, atol=1e-6)
     fric = vecs("/reference/world/forces/friction", "Arrows3D:vectors")
     np.testing.assert_allclose(fric, res.f_mu / s.W * recording.FRICTION_ARROW_SCALE,
                                rtol=1e-6, atol=1e-7)

@@ -23,6 +23,9 @@ import rerun.blueprint as rrb
 from .recording import AGGREGATION, PLOTS, RUN_COLORS, TIMELINE, ZERO_FLOOR, Contents
 
 #: Direction from the 3-D view's target to its eye: from the front right, about 30 degrees up.
+#: The eye looks at the bearing (target_z of scene_view) from 0.55 m + 1.5 x the dish's plan
+#: radius, so that the dish, slider, trail and arrows fill the view; the columns run out at the
+#: top (zoom out with the mouse wheel to see the superstructure).
 _EYE_DIRECTION = (0.55, -0.80, 0.56)
 #: Headroom of a plot's y range over its data, as a fraction of the data's span on each side
 #: (so that the top and bottom tick labels are not clipped).
@@ -36,7 +39,7 @@ COLOR_NAMES = ("blue", "orange", "green", "red", "purple")
 
 
 def scene_view(info: Contents, *, name: str | None = None, show: Sequence[str] = (),
-               target_z: float = 0.45) -> rrb.Spatial3DView:
+               target_z: float = 0.12) -> rrb.Spatial3DView:
     """The 3-D view of the dish and every run's bodies, framed on the bearing.
 
     Parameters
@@ -52,7 +55,7 @@ def scene_view(info: Contents, *, name: str | None = None, show: Sequence[str] =
     """
     runs = list(info.runs)
     target = (0.0, 0.0, target_z)
-    d = 1.4 + 1.6 * info.plan_radius
+    d = 0.55 + 1.5 * info.plan_radius
     norm = math.sqrt(sum(c * c for c in _EYE_DIRECTION))
     eye = tuple(t + d * c / norm for t, c in zip(target, _EYE_DIRECTION))
     hidden = [r for r in runs[1:] if r not in show]
@@ -106,9 +109,10 @@ def force_plane_view(info: Contents, *, name: str | None = None) -> rrb.Spatial3
 
 
 def nice_ceil(x: float) -> float:
-    """The smallest of 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 x 10^k that is >= x > 0."""
+    """The smallest of 1, 1.5, 2, 3, 4, 5, 6, 8 x 10^k that is >= x > 0 (each a whole number
+    of the viewer's tick steps)."""
     k = math.floor(math.log10(x))
-    for m in (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
+    for m in (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
         if m * 10**k >= x * (1 - 1e-12):
             return m * 10**k
     return 10.0 ** (k + 1)

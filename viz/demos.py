@@ -1,7 +1,8 @@
 """Teaching demos: ready recordings of the behaviours an FPS bearing is known for.
 
 Each demo is a scenario (structure, ground motion, initial displacement) and the runs to log:
-the reference solver and, when it can be imported, the MuJoCo engine, in one recording.
+the reference solver and, when it can be imported, the MuJoCo engine, in one recording; its own
+layout (a blueprint made for what it teaches) and guides (reference lines under ``/guides``).
 ``fps-mj demo NAME`` runs one; :data:`DEMOS` lists them with the text shown in the viewer's
 ``about`` tab (and in viz/README.md).
 """
@@ -102,7 +103,7 @@ MUJOCO_NOTE = (
 # --------------------------------------------------------------------------------------------
 # Each demo's guides (reference lines under /guides) and its own layout
 # --------------------------------------------------------------------------------------------
-#: Colour of the guides: reference lines drawn under the data.
+#: Colour of the guides (reference lines and markers).
 GUIDE_COLOR = (110, 110, 110)
 #: Colour of the stick band on the stick-slip's f / W plot.
 STICK_BAND_COLOR = (215, 215, 215)
@@ -210,7 +211,8 @@ def free_vibration_layout(info):
 
 
 def stick_slip_layout(info):
-    """f / W against +-mu with the stick intervals shaded, largest; ub and V under it."""
+    """f / W against +-mu with the stick intervals shaded, largest; ub (the residual
+    displacement) under it; the phase and the events."""
     import rerun.blueprint as rrb
 
     from .blueprint import about_view, events_view, phase_view, plot_view, scene_view
@@ -220,8 +222,8 @@ def stick_slip_layout(info):
         [scene_view(info), about_view()], [3, 2],
         [plot_view(info, "f_over_W", name="f / W: thin lines +-mu, grey band where it sticks",
                    extra=["/guides/**"], lo=-mu, hi=mu),
-         plot_view(info, "ub"), plot_view(info, "V_over_msg"),
-         rrb.Horizontal(phase_view(info), events_view(info))], [5, 2, 2, 2])
+         plot_view(info, "ub"),
+         rrb.Horizontal(phase_view(info), events_view(info))], [5, 3, 2])
 
 
 def orbit_layout(info):
@@ -229,9 +231,8 @@ def orbit_layout(info):
     ub and f / W, x and y together, on the right."""
     import rerun.blueprint as rrb
 
-    from .blueprint import (
-        about_view, events_view, force_plane_view, phase_view, plan_view, plot_view, scene_view,
-    )
+    from .blueprint import about_view, events_view, force_plane_view, phase_view, plan_view
+    from .blueprint import plot_view, scene_view
 
     return _blueprint(
         [rrb.Tabs(plan_view(info), scene_view(info), active_tab=0),

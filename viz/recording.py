@@ -16,7 +16,7 @@ each under its own entity tree, so that they can be compared in one viewer::
     /<run>/world/columns           four corner columns from base to superstructure
     /<run>/world/trail             the slider's path traced so far, just above the dish
     /<run>/world/forces/normal     the contact normal force N n on the base (Arrows3D), and
-    /<run>/world/forces/normal/value   its value N / W, as a label at the arrow's tip
+    /<run>/world/forces/normal/value   its value N / W, as a label at the arrow's tip (capped)
     /<run>/world/forces/friction   the friction force F_mu on the base (Arrows3D)
     /<run>/force_plane/friction    F_mu / W in plan, from the origin of the force plane
     /<run>/force_plane/path        the path of F_mu / W over the last second
@@ -67,10 +67,13 @@ APPLICATION_ID = "fps_mj"
 TIMELINE = "time"
 
 #: Length of the normal-force arrow per doubling of 1 + N / W [m]: the arrow is
-#: ``NORMAL_ARROW_LENGTH * log2(1 + N / W)`` long, so N = W draws 0.2 m, 3 W 0.4 m, 7 W 0.6 m
-#: and an impact of 13 W 0.76 m (still under the superstructure). Logarithmic, because N spans
-#: 0 to many times W; its value is written as the arrow's label.
-NORMAL_ARROW_LENGTH = 0.2
+#: ``NORMAL_ARROW_LENGTH * log2(1 + N / W)`` long, so N = W draws 0.12 m, 3 W 0.24 m, 7 W
+#: 0.36 m and an impact of 13 W 0.46 m. Logarithmic, because N spans 0 to many times W; its
+#: value is written beside it.
+NORMAL_ARROW_LENGTH = 0.12
+#: The value label rides at the arrow's tip, but no higher than this above the slider's centre
+#: [m], so that it stays in the 3-D view (framed on the bearing) at an impact.
+NORMAL_LABEL_MAX_HEIGHT = 0.2
 #: Arrow length per unit of force for friction [m / W]: mu W = 0.07 W draws 0.21 m. Friction is
 #: a few per cent of W and would be invisible at the normal force's scale.
 FRICTION_ARROW_SCALE = 3.0
@@ -422,7 +425,7 @@ def about_text(structure: Structure, plan_radius: float, notes: str = "", *,
         f"at true scale).{flight}\n"
         f"- **Arrows** at the slider: **normal force** N n (purple), "
         f"{NORMAL_ARROW_LENGTH:g} m x log2(1 + N/W) long (W draws {NORMAL_ARROW_LENGTH:g} m, "
-        f"7 W {3 * NORMAL_ARROW_LENGTH:g} m), its value as the label; **friction** F_mu "
+        f"7 W {3 * NORMAL_ARROW_LENGTH:.2g} m), its value as the label; **friction** F_mu "
         f"(crimson), {FRICTION_ARROW_SCALE:g} m per W.\n"
         f"{second}"
         "- **Plan view**: the dish and the trail from straight above. **Force plane**: F_mu/W "
@@ -508,8 +511,8 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     rec.send_columns(f"{w}/base", indexes=[time], columns=rr.Boxes3D.columns(centers=base))
     top = base - BASE_HALF_SIZE[2] * up + u + STOREY_HEIGHT * up
     rec.log(f"{w}/superstructure", rr.Boxes3D.from_fields(
-        half_sizes=[SUPERSTRUCTURE_HALF_SIZE], colors=[(*color, 255 if wireframe else SLAB_ALPHA + 60)],
-        fill_mode=fill), static=True)
+        half_sizes=[SUPERSTRUCTURE_HALF_SIZE],
+        colors=[(*color, 255 if wireframe else SLAB_ALPHA + 60)], fill_mode=fill), static=True)
     rec.send_columns(f"{w}/superstructure", indexes=[time],
                      columns=rr.Boxes3D.columns(centers=top))
     corners = COLUMN_OFFSET * np.array([[1, 1, 0], [-1, 1, 0], [-1, -1, 0], [1, -1, 0]])
@@ -538,11 +541,12 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
             static=True)
     rec.send_columns(f"{w}/forces/normal", indexes=[time], columns=rr.Arrows3D.columns(
         origins=slider, vectors=normal * length[:, None]))
-    # Its value, written beside the arrow's tip (an arrow's own label sits over the slider).
+    # Its value, written beside the arrow's tip (an arrow's own label sits over the slider),
+    # but no higher than NORMAL_LABEL_MAX_HEIGHT.
     rec.log(f"{w}/forces/normal/value", rr.Points3D.from_fields(
         colors=[NORMAL_COLOR], radii=[0.004], show_labels=True), static=True)
     rec.send_columns(f"{w}/forces/normal/value", indexes=[time], columns=rr.Points3D.columns(
-        positions=slider + normal * length[:, None],
+        positions=slider + normal * np.minimum(length, NORMAL_LABEL_MAX_HEIGHT)[:, None],
         labels=[f"N = {v:.2f} W" for v in n_over_w]))
     f_mu = np.asarray(result.f_mu, dtype=float) / W
     rec.log(f"{w}/forces/friction",
@@ -675,19 +679,6 @@ def _log_phase_states(rec, path, t, phase) -> None:
               for c in phase[change]]
     rec.send_columns(path, indexes=[time_column(t[change])],
                      columns=rr.StateChange.columns(state=labels))
-
-
-def phase_intervals(t: np.ndarray, phase: np.ndarray, which: Phase) -> list[tuple[float, float]]:
-    """The [start, end) intervals [s] of the output samples in phase ``which``: each starts at
-    its first such sample and ends at the next sample after its last (or at its last sample
-    when the run ends in it)."""
-    t = np.asarray(t, dtype=float)
-    inside = np.asarray(phase) == which
-    if not inside.any():
-        return []
-    edges = np.diff(np.r_[0, inside.astype(int), 0])
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(starts, ends)]
 
 
 def flight_events(result: SimulationResult) -> list[dict]:

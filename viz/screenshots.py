@@ -30,6 +30,7 @@ import io
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -364,6 +365,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--settle", type=float, default=25.0,
                    help="further wait for the data to stream in [s] (default 25)")
     args = p.parse_args(argv)
+    # Stopped by SIGTERM (a background job ignores SIGINT), still stop the server and the
+    # browser: exit through the finally blocks.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
     try:
         shots = [parse_shot(s) for s in args.shot]
         w, _, h = args.size.partition("x")
