@@ -121,10 +121,11 @@ def nice_ceil(x: float) -> float:
 def y_range(lo: float, hi: float, *, symmetric: bool = False) -> tuple[float, float]:
     """A plot's y range for data in [lo, hi]: with headroom, and at least ten ZERO_FLOOR wide,
     so that round-off is never autoscaled to fill the plot. ``symmetric``: +-1.08 m, m the
-    next round number (:func:`nice_ceil`) above 1.02 x the largest magnitude, so that the
+    round number (:func:`nice_ceil`) at or above the largest magnitude / 1.05, so that the
     axis is labelled at +-m as well as 0 (the viewer leaves a label at the very edge out)."""
     if symmetric:
-        m = nice_ceil(1.02 * max(abs(lo), abs(hi), 5 * ZERO_FLOOR))
+        # The data may pass m by up to 5 % (0.20002 m keeps m = 0.2): still inside _EDGE m.
+        m = nice_ceil(max(abs(lo), abs(hi), 5 * ZERO_FLOOR) / 1.05)
         return -_EDGE * m, _EDGE * m
     span = max(hi - lo, 10 * ZERO_FLOOR, 1e-3 * max(abs(lo), abs(hi)))
     mid = 0.5 * (lo + hi)

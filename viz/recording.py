@@ -111,7 +111,7 @@ DISH_SEGMENTS = 64
 #: The trail is re-logged at most this many times, each a polyline of at most
 #: ``TRAIL_MAX_VERTICES`` samples of the path so far plus the current position (bounded size:
 #: on average half the vertices per update, 400 x 400 x 12 bytes ~ 2 MB whatever the
-#: duration; 800 vertices keep the 20 s Corralitos orbit free of visible chords in plan).
+#: duration; 800 vertices: one per 25 ms over the 20 s Corralitos orbit, drawn in plan).
 TRAIL_MAX_UPDATES = 400
 TRAIL_MAX_VERTICES = 800
 

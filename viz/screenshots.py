@@ -310,14 +310,7 @@ def take(rrd: str | os.PathLike, out: str | os.PathLike, shots: list[Shot], *,
             for shot in shots:
                 img = browser.screenshot()
                 if shot.time is not None:
-                    if _is_playing(img):
-                        browser.click(26, height - _TIME_ROW_FROM_BOTTOM)  # pause
-                        time.sleep(1.0)
-                    x0, x1, y = _time_bar(browser.screenshot())
-                    frac = 1.0 if duration <= 0 else min(1.0, shot.time / duration)
-                    browser.click(x0 + frac * (x1 - x0), y)
-                    time.sleep(4.0)
-                    img = browser.screenshot()
+                    img = _seek(browser, shot.time, duration, height)
                 if shot.clip is not None:
                     c = shot.clip
                     img = img.crop((round(c[0] * width), round(c[1] * height),
@@ -335,6 +328,25 @@ def take(rrd: str | os.PathLike, out: str | os.PathLike, shots: list[Shot], *,
         except subprocess.TimeoutExpired:
             server.kill()
     return written
+
+
+def _seek(browser: _DevTools, t: float, duration: float, height: int, *, tries: int = 4):
+    """Pause the viewer and put its time cursor at ``t`` [s]; the screenshot once it shows
+    paused there. A click that lands while the viewer is still busy can be lost, so each
+    step is checked on the page and retried."""
+    for _ in range(tries):
+        if _is_playing(browser.screenshot()):
+            browser.click(26, height - _TIME_ROW_FROM_BOTTOM)  # the play / pause button
+            time.sleep(1.5)
+            continue
+        x0, x1, y = _time_bar(browser.screenshot())
+        frac = 1.0 if duration <= 0 else min(1.0, t / duration)
+        browser.click(x0 + frac * (x1 - x0), y)
+        time.sleep(4.0)
+        img = browser.screenshot()
+        if not _is_playing(img):
+            return img
+    raise ScreenshotError(f"could not pause the viewer at t = {t:g} s in {tries} tries")
 
 
 def _wait_for_port(port: int, server: subprocess.Popen, timeout_s: float = 30.0) -> None:
