@@ -341,6 +341,22 @@ def test_components_below_the_floor_are_not_plotted(tmp_path):
                 assert lo < vals.min() and vals.max() < hi, (v["name"], q)
 
 
+def test_y_ranges_hold_the_data_and_end_past_a_round_number():
+    """Symmetric ranges: +-1.08 m, m the round number at or above peak / 1.05, so the viewer
+    (which leaves out a label at the very edge) labels +-m; a flat series is ten floors wide."""
+    from viz.blueprint import nice_ceil, y_range
+
+    # 1e-12 relative: m x 10^k in floating point.
+    assert [nice_ceil(x) for x in (0.087, 0.129, 0.2, 0.237, 13.0)] == pytest.approx(
+        [0.1, 0.15, 0.2, 0.3, 15.0], rel=1e-12)
+    for peak, m in ((0.20002, 0.2), (0.19, 0.2), (0.087, 0.1), (0.237, 0.3)):
+        lo, hi = y_range(-peak, peak, symmetric=True)
+        assert (lo, hi) == pytest.approx((-1.08 * m, 1.08 * m), rel=1e-12)  # round-off
+        assert hi > peak
+    lo, hi = y_range(1.0, 1.0)  # a constant N / W
+    assert hi - lo >= 10 * recording.ZERO_FLOOR and lo < 1.0 < hi
+
+
 def test_blueprint_in_the_file_points_at_logged_entities(tmp_path):
     """The blueprint store: a 3-D view, a plan view, the force plane, one plot per logged
     quantity, the phase timeline and the events, each content expression naming entities the
