@@ -10,7 +10,7 @@ time. Measured as ratios against a baseline measured in the same session:
    less sensitive to other load on a shared machine.
 2. the fixed part: importing rerun (and pandas, which pyarrow imports on its first conversion)
    in a fresh process, over importing the project alone.
-3. in process, imports excluded: the time of ``viz.recording.save_single`` over the time of
+3. in process, imports excluded: the time of ``viz.files.save_single`` over the time of
    the solve (``fps_mj.engines.simulate``) in one warm process.
 
 Usage::
@@ -79,7 +79,7 @@ def in_process(args, tmp: Path) -> dict:
     from fps_mj import engines
     from fps_mj.core.runspec import MotionSpec, RunSpec
     from fps_mj.core.structure import Structure
-    from viz import recording
+    from viz import files
 
     structure = Structure()
     run = RunSpec(structure=structure,
@@ -88,14 +88,14 @@ def in_process(args, tmp: Path) -> dict:
                   output_dt=args.output_dt)
     motion = run.motion.load()
     engines.simulate(run, motion)  # JIT and caches warm
-    recording.save_single(engines.simulate(run, motion),
+    files.save_single(engines.simulate(run, motion),
                           structure, tmp / "warm.rrd")  # rerun imported, sink thread started
     solve, log = [], []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         result = engines.simulate(run, motion)
         t1 = time.perf_counter()
-        recording.save_single(result, structure, tmp / "inproc.rrd")
+        files.save_single(result, structure, tmp / "inproc.rrd")
         t2 = time.perf_counter()
         solve.append(t1 - t0)
         log.append(t2 - t1)

@@ -41,9 +41,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         if frame:
             raise CLIError("--rrd: the recording of a frame on several bearings is not "
                            "available yet", argument="rrd")
-        from viz import recording
+        from viz import files
 
-        recording.save_single(result, run.structure, args.rrd)
+        files.save_single(result, run.structure, args.rrd)
     if not main_result.success:
         print(f"fps-mj simulate: {main_result.message}", file=sys.stderr)
         return 2

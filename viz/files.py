@@ -1,0 +1,76 @@
+"""Recordings as files: :func:`save_runs` and :func:`save_single` write a ``.rrd`` atomically,
+with the default layout of :mod:`viz.blueprint` unless another is given."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from fps_mj.core.results import SimulationResult
+from fps_mj.core.structure import Structure
+
+from .blueprint import build_blueprint
+from .recording import Contents, VizError, contents, log_runs, new_recording, run_label, run_name
+
+
+def new_file_mode() -> int:
+    """The permission bits the process's umask gives a new file: ``0o666 & ~umask``."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure,
+              path: str | os.PathLike, *, plan_radius: float | None = None, notes: str = "",
+              recording_name: str | None = None, blueprint=None, extra=None,
+              flight_scale: float = 1.0) -> Contents:
+    """Write the runs to the ``.rrd`` file ``path``, with the blueprint. Needs no display.
+
+    The file is written atomically (to a temporary file in the same folder, then renamed), as
+    the other outputs are: it is complete when this returns, and an interrupted call leaves no
+    half-written ``path``. It gets the mode the umask gives new files (``0o666 & ~umask``), as
+    a plain ``open`` would, whatever mode the temporary file was created with.
+
+    Parameters
+    ----------
+    blueprint : callable, optional
+        ``blueprint(contents) -> rerun.blueprint.Blueprint``; default
+        :func:`viz.blueprint.build_blueprint`.
+    extra : callable, optional
+        ``extra(rec, contents)``, called after the runs are logged (a demo's guides).
+    flight_scale : float
+        See :func:`log_run`.
+    """
+    path = Path(path)
+    if path.suffix != ".rrd":
+        raise VizError(f"path must end in .rrd, got {str(path)!r}")
+    info = contents(runs, structure, plan_radius=plan_radius)
+    bp = (blueprint or build_blueprint)(info)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    rec = new_recording(recording_name=recording_name)
+    rec.save(tmp, default_blueprint=bp)
+    try:
+        log_runs(rec, runs, structure, plan_radius=info.plan_radius, notes=notes,
+                 flight_scale=flight_scale)
+        if extra is not None:
+            extra(rec, info)
+        rec.flush()
+        rec.disconnect()  # closes the file sink: the footer is written
+        os.chmod(tmp, new_file_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+    return info
+
+
+def save_single(result: SimulationResult, structure: Structure, path: str | os.PathLike) -> None:
+    """Write one run to the ``.rrd`` file ``path`` (``fps-mj simulate ... --rrd FILE.rrd``).
+
+    The run's tree is named after its engine: ``/reference/...`` or ``/mujoco/...``.
+    """
+    save_runs([(run_name(result), result)], structure, path,
+              recording_name=f"fps-mj simulate: {run_label(result)}")
