@@ -10,6 +10,7 @@ these fields through :func:`describe`, so that a default, a unit or a name is wr
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 from collections.abc import Iterator
@@ -116,8 +117,17 @@ def _kind(tp) -> tuple[type, bool]:
     return tp, optional
 
 
-def describe(cls) -> Iterator[ParamInfo]:
+def describe(cls) -> tuple[ParamInfo, ...]:
     """The described fields of dataclass ``cls``, in order (fields made with :func:`param`)."""
+    return _describe(cls)
+
+
+@functools.lru_cache(maxsize=None)
+def _describe(cls) -> tuple[ParamInfo, ...]:
+    return tuple(_infos(cls))
+
+
+def _infos(cls) -> Iterator[ParamInfo]:
     for f in dataclasses.fields(cls):
         if "unit" not in f.metadata:
             continue

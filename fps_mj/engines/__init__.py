@@ -18,6 +18,7 @@ from collections.abc import Callable
 from fps_mj.core.errors import InputError
 from fps_mj.core.results import SimulationResult
 from fps_mj.core.runspec import RunSpec
+from fps_mj.core.structure import Structure
 
 
 def _reference_settings():
@@ -145,10 +146,17 @@ ENGINES: dict[str, Engine] = {e.name: e for e in (
 
 
 def is_frame(structure) -> bool:
-    """True for a building on several bearings (:class:`fps_mj.core.frame.FrameStructure`)."""
+    """True for a building on several bearings (:class:`fps_mj.core.frame.FrameStructure`),
+    False for the single-storey :class:`~fps_mj.core.structure.Structure` (without importing
+    the frame module on the single-storey path)."""
+    if isinstance(structure, Structure):
+        return False
     from fps_mj.core.frame import FrameStructure
 
-    return isinstance(structure, FrameStructure)
+    if not isinstance(structure, FrameStructure):
+        raise InputError(f"structure must be a Structure or a FrameStructure, got "
+                         f"{type(structure).__name__}", argument="structure")
+    return True
 
 
 def get(name: str) -> Engine:
