@@ -65,15 +65,22 @@ Y_EIN, Y_EFRIC, Y_EVISC, Y_EGAP = 12, 13, 14, 15
 NY = 16
 
 # --- parameter indices (flat float64 array built by reference_solver.solver) -----------------
+# P_MU is the friction of stick and breakaway (mu, or mu_slow for the velocity law); the
+# velocity law (docs/physics.md §8) adds P_FRIC (0 Coulomb, 1 velocity), mu_slow, mu_fast,
+# the rate a [s/m], the pressure drop and alpha / A [1/N]. The capacity and rim (§9):
+# u_cap [m], P_RIM (0 fail, 1 impact), k_r [N/m], c_r [N s/m], and P_RIMON, the one entry the
+# integrator changes during a run: 1 while the slider is on the restrainer ring.
 (P_CASE, P_RIGID, P_MS, P_MB, P_K, P_C, P_KZ, P_CZ, P_MU, P_R, P_KV, P_CV, P_G, P_W,
- P_UZ0, P_SSLAVE) = range(16)
-NP = 16
+ P_UZ0, P_SSLAVE, P_FRIC, P_MUS, P_MUF, P_RATE, P_PDROP, P_PALPHA, P_UCAP, P_RIM, P_KR, P_CR,
+ P_RIMON) = range(27)
+NP = 27
 
 # --- diagnostic indices (filled by evaluate) -------------------------------------------------
 (D_N, D_FMX, D_FMY, D_FMZ, D_FX, D_FY, D_FPX, D_FPY, D_VX, D_VY,
  D_UX, D_UY, D_UZ, D_QX, D_QY, D_QZ, D_QDX, D_QDY, D_QDZ,
- D_EV_A, D_EV_B, D_DRIVEX, D_DRIVEY, D_EKIN, D_EPOT, D_SLAVED) = range(26)
-ND = 26
+ D_EV_A, D_EV_B, D_DRIVEX, D_DRIVEY, D_EKIN, D_EPOT, D_SLAVED, D_EV_C, D_RIMF,
+ D_RIMX, D_RIMY) = range(30)
+ND = 30
 
 
 @njit(**JIT_OPTIONS)
@@ -112,6 +119,23 @@ def _solve3(A, b):
               + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
         x[k] = dk / det
     return x
+
+
+@njit(**JIT_OPTIONS)
+def slip_friction(par, speed, N):
+    """Friction coefficient while slipping [-] (docs/physics.md §8, eq. 8.1).
+
+    Coulomb: ``P_MU``. Velocity law (Constantinou, Mokha & Reinhorn 1990):
+    ``mu = mu_fast(N) - (mu_fast(N) - mu_slow) exp(-a |v|)`` with the sliding speed ``speed``
+    [m/s] on the dish, and ``mu_fast(N) = mu_fast - drop tanh(alpha N / A)`` (OpenSees'
+    ``VelPressureDep``; ``P_PALPHA`` holds alpha / A).
+    """
+    if par[P_FRIC] < 0.5:
+        return par[P_MU]
+    fast = par[P_MUF]
+    if par[P_PDROP] != 0.0:
+        fast -= par[P_PDROP] * math.tanh(par[P_PALPHA] * (N if N > 0.0 else 0.0))
+    return fast - (fast - par[P_MUS]) * math.exp(-par[P_RATE] * abs(speed))
 
 
 @njit(**JIT_OPTIONS)
@@ -256,6 +280,31 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         mz = mb + ms  # rigid columns vertically: the superstructure's vertical inertia joins
     Fbx = fcx - m_base * agx
     Fby = fcy - m_base * agy
+    # --- displacement capacity and restrainer ring (docs/physics.md §9) ---------------------
+    # p = |q_h| - u_cap, the radial penetration of the ring; on the ring (P_RIMON) a radial
+    # spring-dashpot pushes the base back, F_r = -max(0, k_r p + c_r p') e_r; its event
+    # function: off the ring, p (or p + c_r/k_r p' while still inside it after a release,
+    # like the gap element's); on it, -(k_r p + c_r p') (release when the force falls to zero)
+    rho = math.sqrt(qx * qx + qy * qy)
+    p_rim = rho - par[P_UCAP]
+    pd_rim = (qx * qdx + qy * qdy) / rho if rho > 0.0 else 0.0
+    n_rim = 0.0
+    p_rimdash = 0.0
+    if par[P_RIMON] > 0.5:
+        n_arg = par[P_KR] * p_rim + par[P_CR] * pd_rim
+        n_rim = n_arg if n_arg > 0.0 else 0.0
+        d[D_EV_C] = -n_arg
+        Fbx -= n_rim * qx / rho
+        Fby -= n_rim * qy / rho
+        p_rimdash = par[P_CR] * pd_rim * pd_rim
+    elif p_rim <= 0.0 or par[P_RIM] < 0.5:
+        d[D_EV_C] = p_rim
+    else:
+        d[D_EV_C] = p_rim + par[P_CR] / par[P_KR] * pd_rim
+    d[D_RIMF] = n_rim
+    if rho > 0.0:
+        d[D_RIMX] = n_rim * qx / rho
+        d[D_RIMY] = n_rim * qy / rho
     Fbz = fcz - mz * (agz + g)
 
     N = 0.0
@@ -281,11 +330,12 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         else:
             drive_x, drive_y = Fx, Fy
             ex, ey, slaved = slip_direction(y, Fx, Fy, par[P_SSLAVE])
+            s = y[Y_V1]
+            mu = slip_friction(par, s, Ncap)  # eq. 8.1 (Coulomb: mu itself)
             fmx = -mu * Ncap * ex
             fmy = -mu * Ncap * ey
             ax = (Fx + fmx) / m_base
             ay = (Fy + fmy) / m_base
-            s = y[Y_V1]
             dy[Y_V1] = ax * ex + ay * ey
             dy[Y_V2] = (-ax * ey + ay * ex) / s if (s > 0.0 and not slaved) else 0.0
             ev_a = s
@@ -315,25 +365,37 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             tx /= tn
             ty /= tn
             tz /= tn
-            A = np.empty((3, 3))
-            A[0, 0], A[0, 1] = m_base, 0.0
-            A[1, 0], A[1, 1] = 0.0, m_base
-            A[2, 0], A[2, 1] = mz * hx, mz * hy
-            A[0, 2] = -(nx - mu * tx)
-            A[1, 2] = -(ny - mu * ty)
-            A[2, 2] = -(nz - mu * tz)
+            s = y[Y_V1]
+            speed3 = s * tn
+            # eq. 8.1 at the sliding speed; with pressure dependence mu depends on the N this
+            # solve returns: fixed-point iteration from N = W n_z (d(mu N)/dN is small: it
+            # converges to rounding in a few passes)
+            mu = slip_friction(par, speed3, W * nz)
             b = np.empty(3)
             b[0] = Fbx
             b[1] = Fby
             b[2] = Fbz - mz * kappa
-            sol = _solve3(A, b)
+            A = np.empty((3, 3))
+            A[0, 0], A[0, 1] = m_base, 0.0
+            A[1, 0], A[1, 1] = 0.0, m_base
+            A[2, 0], A[2, 1] = mz * hx, mz * hy
+            n_pass = 1 if par[P_PDROP] == 0.0 else 50
+            for _ in range(n_pass):
+                A[0, 2] = -(nx - mu * tx)
+                A[1, 2] = -(ny - mu * ty)
+                A[2, 2] = -(nz - mu * tz)
+                sol = _solve3(A, b)
+                if n_pass == 1:
+                    break
+                mu_new = slip_friction(par, speed3, sol[2])
+                if abs(mu_new - mu) <= 1e-15:
+                    break
+                mu = mu_new
             ax, ay, N = sol[0], sol[1], sol[2]
             fmx, fmy, fmz = -mu * N * tx, -mu * N * ty, -mu * N * tz
-            s = y[Y_V1]
             dy[Y_V1] = ax * ex + ay * ey
             dy[Y_V2] = (-ax * ey + ay * ex) / s if (s > 0.0 and not slaved) else 0.0
             ev_a = s
-            speed3 = s * tn
             p_fric = mu * N * speed3
         d[D_FPX] = -N * nx  # = N x_b / R (eq. 3)
         d[D_FPY] = -N * ny
@@ -373,6 +435,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
                 tx, ty, tz = ex, ey, hx * ex + hy * ey
                 tn = math.sqrt(tx * tx + ty * ty + tz * tz)
                 Ncap = N if N > 0.0 else 0.0
+                mu = slip_friction(par, scale * y[Y_V1] * tn, Ncap)  # eq. 8.1
                 fmx = -mu * Ncap * tx / tn
                 fmy = -mu * Ncap * ty / tn
                 fmz = -mu * Ncap * tz / tn
@@ -410,8 +473,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     d[D_FMX], d[D_FMY], d[D_FMZ] = fmx, fmy, fmz
     # isolator force f: the horizontal force the bearing resists with = -(N n + F_mu)_h
     # (eq. 3; in cases I and II the pendular part is N q_h / R)
-    d[D_FX] = d[D_FPX] - fmx
-    d[D_FY] = d[D_FPY] - fmy
+    d[D_FX] = d[D_FPX] - fmx + d[D_RIMX]
+    d[D_FY] = d[D_FPY] - fmy + d[D_RIMY]
     d[D_EV_A] = ev_a
     d[D_EV_B] = ev_b
     d[D_DRIVEX], d[D_DRIVEY] = drive_x, drive_y
@@ -437,7 +500,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     dy[Y_EIN] = p_in
     dy[Y_EFRIC] = p_fric
     dy[Y_EVISC] = c * (udx * udx + udy * udy) + cz * udz * udz
-    dy[Y_EGAP] = p_gap
+    dy[Y_EGAP] = p_gap + p_rimdash
     ekin = 0.5 * m_base * (qdx * qdx + qdy * qdy) + 0.5 * mz * qdz * qdz
     epot = 0.0
     if not rigid:
@@ -455,6 +518,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             epot += 0.5 * par[P_KV] * dl * dl
     else:
         epot += 0.5 * W / R * (xb * xb + yb * yb)
+    if par[P_RIMON] > 0.5:
+        epot += 0.5 * par[P_KR] * p_rim * p_rim
     d[D_EKIN] = ekin
     d[D_EPOT] = epot
 

@@ -37,11 +37,13 @@ from .equations import (
     D_DRIVEY,
     D_EV_A,
     D_EV_B,
+    D_EV_C,
     D_FX,
     D_FY,
     D_N,
     D_QX,
     D_QY,
+    D_RIMF,
     D_SLAVED,
     D_VX,
     D_VY,
@@ -50,8 +52,12 @@ from .equations import (
     ND,
     NY,
     P_CASE,
+    P_KR,
     P_KV,
     P_R,
+    P_RIM,
+    P_RIMON,
+    P_UCAP,
     SLIP,
     STICK,
     Y_DL,
@@ -63,11 +69,11 @@ from .equations import (
 )
 
 # Event kinds recorded in the event log.
-EV_STICK, EV_SLIP, EV_LIFTOFF, EV_IMPACT = 0, 1, 2, 3
-EVENT_NAMES = ("stick", "slip", "liftoff", "impact")
+EV_STICK, EV_SLIP, EV_LIFTOFF, EV_IMPACT, EV_CAPACITY, EV_RIM_ON, EV_RIM_OFF = range(7)
+EVENT_NAMES = ("stick", "slip", "liftoff", "impact", "capacity", "rim_impact", "rim_release")
 
 # Status codes of the compiled loop.
-OK, ERR_NAN, ERR_STEP, ERR_MAXSTEPS, ERR_EVENTS, ERR_OFFDISH = 0, 1, 2, 3, 4, 5
+OK, ERR_NAN, ERR_STEP, ERR_MAXSTEPS, ERR_EVENTS, ERR_OFFDISH, ERR_CAPACITY = range(7)
 STATUS_MESSAGES = {
     OK: "success",
     ERR_NAN: "the state became NaN or inf (diverged)",
@@ -75,14 +81,15 @@ STATUS_MESSAGES = {
     ERR_MAXSTEPS: "the maximum number of steps was exceeded",
     ERR_EVENTS: "the maximum number of events was exceeded (stick-slip chattering)",
     ERR_OFFDISH: "the slider left the dish (|ub_h| >= R)",
+    ERR_CAPACITY: "the isolator reached its displacement capacity",
 }
 
 #: Time resolution of located events [s]: bisection stops when the bracket is this narrow.
 EVENT_TTOL = 1e-12
 
 # peak slots
-PK_UB, PK_UBX, PK_V, PK_F, PK_NMAX, PK_NMIN, PK_UPLIFT, PK_NNEG_T = range(8)
-NPK = 8
+PK_UB, PK_UBX, PK_V, PK_F, PK_NMAX, PK_NMIN, PK_UPLIFT, PK_NNEG_T, PK_RIMF, PK_RIMT = range(10)
+NPK = 10
 
 # Dormand-Prince 5(4) tableau.
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -146,7 +153,9 @@ def _hermite(t0, y0, f0, t1, y1, f1, t, out):
 @njit(**JIT_OPTIONS)
 def _event_values(phase, case, d, ga):
     """Event functions of this phase, signed so that each fires when it becomes > 0."""
-    # ga[0]: primary event (stop / breakaway / impact); ga[1]: liftoff (physical model)
+    # ga[0]: primary event (stop / breakaway / impact); ga[1]: liftoff (physical model);
+    # ga[2]: the capacity, or the restrainer ring's contact and release (docs/physics.md §9)
+    ga[2] = d[D_EV_C]
     if phase == SLIP:
         ga[0] = -d[D_EV_A]            # speed s falls to zero
     else:
@@ -180,6 +189,7 @@ def _update_peaks(pk, d, phase):
     N = d[D_N] if phase != FLIGHT else 0.0
     pk[PK_NMAX] = max(pk[PK_NMAX], N)
     pk[PK_NMIN] = min(pk[PK_NMIN], N)
+    pk[PK_RIMF] = max(pk[PK_RIMF], d[D_RIMF])
 
 
 @njit(**JIT_OPTIONS)
@@ -235,9 +245,9 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
     dtmp = np.zeros(ND)
     dy = np.zeros(NY)
     ytmp = np.zeros(NY)
-    ga0 = np.zeros(2)
-    ga1 = np.zeros(2)
-    gat = np.zeros(2)
+    ga0 = np.zeros(3)
+    ga1 = np.zeros(3)
+    gat = np.zeros(3)
 
     t = 0.0
     phase = phase0
@@ -324,7 +334,7 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
         # --- events: earliest sign change of ga (from <= 0 to > 0) within the step ----------
         fired = -1
         t_ev = t1
-        for e in range(2):
+        for e in range(3):
             if ga0[e] <= 0.0 and ga1[e] > 0.0:
                 lo = t
                 hi = t1
@@ -362,6 +372,8 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
         if fired < 0:
             if phase == FLIGHT:
                 peaks[PK_UPLIFT] += t1 - t
+            if par[P_RIMON] > 0.5:
+                peaks[PK_RIMT] += t1 - t
             t = t1
             y[:] = ynew
             if d1[D_SLAVED] > 0.5:
@@ -378,6 +390,8 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             _dp_step(t, y, f0, he, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy)
             if phase == FLIGHT:
                 peaks[PK_UPLIFT] += he
+            if par[P_RIMON] > 0.5:
+                peaks[PK_RIMT] += he
             t = t_ev
             y[:] = ynew
             evaluate(t, y, phase, par, ag, dt_rec, f0, d0)
@@ -389,7 +403,29 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             d0_qx = d0[D_QX]
             d0_qy = d0[D_QY]
             dld_before = y[Y_DLD]
-            if fired == 1:
+            if fired == 2 and par[P_RIM] < 0.5:
+                # the displacement capacity, with rim "fail": the run ends here
+                ev_t[n_ev] = t
+                ev_kind[n_ev] = EV_CAPACITY
+                ev_state[n_ev, 0] = d0_qx
+                ev_state[n_ev, 1] = d0_qy
+                ev_state[n_ev, 2] = dld_before
+                ev_state[n_ev, 3] = d0[D_N]
+                n_ev += 1
+                status = ERR_CAPACITY
+                break
+            if fired == 2:
+                # the restrainer ring: contact starts (p = 0) or ends (its force is zero)
+                if par[P_RIMON] > 0.5:
+                    # the ring's spring energy at release leaves with the force cut
+                    p_r = math.sqrt(d0_qx * d0_qx + d0_qy * d0_qy) - par[P_UCAP]
+                    y[Y_EGAP] += 0.5 * par[P_KR] * p_r * p_r
+                    par[P_RIMON] = 0.0
+                    kind = EV_RIM_OFF
+                else:
+                    par[P_RIMON] = 1.0
+                    kind = EV_RIM_ON
+            elif fired == 1:
                 # liftoff: the gap force reached zero (docs/physics.md §3)
                 vx = vy = 0.0
                 if phase == SLIP:
@@ -435,7 +471,7 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             _event_values(phase, case, d0, ga0)
             # the event function of the new phase starts at (numerically) zero: count it
             # as not yet fired
-            for e in range(2):
+            for e in range(3):
                 if ga0[e] > 0.0 and ga0[e] < 1e-9 * (1.0 + abs(ga0[e])):
                     ga0[e] = 0.0
             h = max(min(h_next, he if he > 0 else h_next), 1e-6)

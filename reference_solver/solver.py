@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from fps_mj.core.results import SimulationResult, Status, compute_peaks
+from fps_mj.core.results import SimulationResult, Status, capacity_message, compute_peaks
 from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import G, ParameterError, Structure
 
@@ -45,7 +45,21 @@ def _params(structure: Structure, case: int, settings: ReferenceSettings) -> np.
         p[eq.P_CZ] = structure.cz
         # static compression of the columns under the superstructure's weight
         p[eq.P_UZ0] = -structure.m_s * G / structure.kz if case >= eq.CASE_IV else 0.0
-    p[eq.P_MU] = structure.mu
+    # stick and breakaway use the static coefficient (mu, or mu_slow: docs/physics.md §8)
+    p[eq.P_MU] = structure.mu_static
+    if structure.velocity_law:
+        p[eq.P_FRIC] = 1.0
+        p[eq.P_MUS] = structure.mu_slow
+        p[eq.P_MUF] = structure.mu_fast
+        p[eq.P_RATE] = structure.rate
+        p[eq.P_PDROP] = structure.pressure_drop
+        p[eq.P_PALPHA] = structure.pressure_alpha / structure.contact_area_eff
+    # displacement capacity and restrainer ring (docs/physics.md §9)
+    p[eq.P_UCAP] = structure.capacity_eff
+    p[eq.P_RIM] = 1.0 if structure.rim == "impact" else 0.0
+    p[eq.P_KR] = structure.rim_stiffness_eff
+    p[eq.P_CR] = structure.rim_damping
+    p[eq.P_RIMON] = 0.0
     p[eq.P_R] = structure.R
     p[eq.P_KV] = structure.kv_eff
     p[eq.P_CV] = structure.cv
@@ -83,7 +97,11 @@ def _check_inputs(structure, motion, case, ub0, output_dt):
         raise ParameterError(f"output_dt must be > 0 [s], got {output_dt!r}")
     if not math.isfinite(ub0) or abs(ub0) >= 0.9 * structure.R:
         raise ParameterError(f"ub0 must be finite and well inside the dish (|ub0| < 0.9 R = "
-                             f"{0.9 * structure.R:g} m), got {ub0!r}")
+                             f"{0.9 * structure.R:g} m), got {ub0!r}", argument="ub0",
+                             value=ub0)
+    if abs(ub0) >= structure.capacity_eff:
+        raise ParameterError(f"ub0 ({ub0!r} m) is beyond the displacement capacity u_cap = "
+                             f"{structure.capacity_eff:g} m", argument="ub0", value=ub0)
     accel = np.asarray(motion.accel, dtype=float)
     if accel.ndim != 2 or accel.shape[1] != 3 or accel.shape[0] < 2:
         raise ParameterError(f"motion.accel must be (n x 3) with n >= 2, got {accel.shape}")
@@ -173,7 +191,10 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
             f"case {case} cannot represent (its contact is bilateral); use case 'physical'")
     ok = status == itg.OK and Y.shape[0] == n_out
     message = itg.STATUS_MESSAGES[status]
-    if status != itg.OK:
+    if status == itg.ERR_CAPACITY:
+        message = capacity_message(structure.capacity_eff, t_reached,
+                                   math.hypot(ev_state[-1, 0], ev_state[-1, 1]))
+    elif status != itg.OK:
         message = f"reference solver failed at t = {t_reached:.6g} s: {message}"
 
     ub = D[:, [eq.D_QX, eq.D_QY, eq.D_QZ]]
@@ -181,7 +202,8 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
     peaks_d = compute_peaks(
         ub_h_norm_max=peaks[itg.PK_UB], ubx_max=peaks[itg.PK_UBX], V_max=peaks[itg.PK_V],
         f_max=peaks[itg.PK_F], N_max=peaks[itg.PK_NMAX], N_min=peaks[itg.PK_NMIN],
-        uplift_s=peaks[itg.PK_UPLIFT], structure=structure)
+        uplift_s=peaks[itg.PK_UPLIFT], structure=structure,
+        rim_force_max=peaks[itg.PK_RIMF], rim_s=peaks[itg.PK_RIMT])
     if not ok:
         peaks_d = {k: float("nan") for k in peaks_d}
     params = {**structure.as_dict(), "case": case, "ub0": ub0, "output_dt": output_dt,
@@ -213,7 +235,9 @@ def _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok) ->
     dy = np.zeros(eq.NY)
     d_start = np.zeros(eq.ND)
     d_end = np.zeros(eq.ND)
-    eq.evaluate(0.0, y0, phase0, par, accel, dt_rec, dy, d_start)
+    par0 = par.copy()
+    par0[eq.P_RIMON] = 0.0  # the run starts off the restrainer ring
+    eq.evaluate(0.0, y0, phase0, par0, accel, dt_rec, dy, d_start)
     y1 = Y[-1]
     eq.evaluate(float(t_out[Y.shape[0] - 1]), y1, int(P[-1]), par, accel, dt_rec, dy, d_end)
     e_in = y1[eq.Y_EIN]

@@ -50,7 +50,9 @@ def test_evaluate_off_the_dish_returns_non_finite_instead_of_raising():
 
 def _assert_failed_with_message(r):
     assert r.status is Status.FAILED and not r.success
-    assert r.message.startswith("reference solver failed at t = "), r.message
+    # issue 11: a run that reaches the displacement capacity (0.65 R) stops there, named
+    assert r.message.startswith(("reference solver failed at t = ",
+                                 "displacement capacity reached at t = ")), r.message
     assert "\n" not in r.message
     assert all(math.isnan(v) for v in r.peaks.values())  # never a number from a failed run
 
@@ -85,4 +87,7 @@ def test_violent_in_bounds_motion_fails_the_run_off_the_dish(name, case):
     assert np.max(np.abs(motion.accel)) <= gm.MAX_RECORD_ACCEL
     r = rs.simulate(Structure(), motion, case=case)
     _assert_failed_with_message(r)
-    assert "left the dish" in r.message
+    # issue 11: the run now stops at the displacement capacity (0.65 R) before the dish edge,
+    # unless the slider flies over it (the gap model's flight: its plan coordinates, not its
+    # position, leave the dish)
+    assert "displacement capacity reached" in r.message or "left the dish" in r.message

@@ -41,12 +41,39 @@ class Status(enum.Enum):
 
     SUCCESS = "success"
     FAILED = "failed"  # diverged, warnings, NaN, or a solver failure
+    #: a sweep's row for a run that reached its displacement capacity with ``rim = fail``:
+    #: an outcome, not a crash (the run itself reports FAILED with the time and displacement)
+    CAPACITY = "capacity"
+
+
+#: Start of the message of a run that stopped at its displacement capacity (rim ``fail``),
+#: by which a sweep tells that outcome from a crash (:func:`capacity_time`).
+CAPACITY_MESSAGE = "displacement capacity reached"
+
+
+def capacity_message(u_cap: float, t: float, ub: float) -> str:
+    """The message of a run that reached its capacity ``u_cap`` [m] at time ``t`` [s] with
+    plan displacement ``ub`` [m] (both engines word it alike)."""
+    return (f"{CAPACITY_MESSAGE} at t = {t:.6f} s: |ub_h| = {ub:.4f} m >= u_cap = "
+            f"{u_cap:.4f} m (rim 'fail')")
+
+
+def capacity_time(message: str) -> float | None:
+    """The time [s] in a :func:`capacity_message`, or None for any other message."""
+    if not isinstance(message, str) or not message.startswith(CAPACITY_MESSAGE):
+        return None
+    try:
+        return float(message.split("t = ", 1)[1].split(" s", 1)[0])
+    except (IndexError, ValueError):
+        return None
 
 
 #: Keys of ``summary.json["peaks"]`` (docs/interface.md), in order.
 PEAK_KEYS = (
     "ub_max_m", "ubx_max_m", "V_max_over_msg", "f_max_over_W",
     "N_max_over_W", "N_min_over_W", "uplift_s",
+    # extensions: the restrainer ring (rim "impact"; 0 without it)
+    "rim_force_max_over_W", "rim_s",
 )
 
 #: Columns of ``timeseries.csv``: the docs/interface.md ones first, then extensions.
@@ -229,7 +256,8 @@ def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
 
 
 def compute_peaks(*, ub_h_norm_max: float, ubx_max: float, V_max: float, f_max: float,
-                  N_max: float, N_min: float, uplift_s: float, structure) -> dict:
+                  N_max: float, N_min: float, uplift_s: float, structure,
+                  rim_force_max: float = 0.0, rim_s: float = 0.0) -> dict:
     """Normalise raw peak values into the docs/interface.md ``peaks`` dict.
 
     Inputs are in SI ([m], [N], [s]); ``structure`` is a :class:`fps_mj.core.structure.Structure`.
@@ -245,4 +273,6 @@ def compute_peaks(*, ub_h_norm_max: float, ubx_max: float, V_max: float, f_max: 
         "N_max_over_W": N_max / W,
         "N_min_over_W": N_min / W,
         "uplift_s": uplift_s,
+        "rim_force_max_over_W": rim_force_max / W,
+        "rim_s": rim_s,
     }
