@@ -80,7 +80,7 @@ import mujoco
 from fps_mj.core.structure import G, Structure
 
 from . import dish as mujoco_dish
-from .settings import MujocoSettings, contact_parameters
+from .settings import MujocoSettings, check_bearing, contact_parameters, rim_parameters
 
 _INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
                 "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -125,6 +125,7 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
     dish geoms ``dish_*`` (class ``dish``); sensor ``slider_contact``.
     """
     settings = settings or MujocoSettings()
+    check_bearing(structure, settings)
     R = structure.R
     rs = settings.slider_radius
     Rd = R + rs  # dish surface radius: the pivot path has radius R (paper's R0)
@@ -156,7 +157,7 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
                                              ("slider", 0, 1, [0.80, 0.45, 0.20, 1.0])):
         cls = classes[name] = spec.add_default(name, spec.default)
         cls.geom.condim = 3
-        cls.geom.friction = [structure.mu, 0.0, 0.0]
+        cls.geom.friction = [structure.mu_static, 0.0, 0.0]
         cls.geom.solref = list(cp["solref"])
         cls.geom.solimp = list(cp["solimp"])
         cls.geom.contype = contype
@@ -258,20 +259,75 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
         pair.geomname1 = "dish"
         pair.geomname2 = "slider"
         pair.condim = 3
-        pair.friction = [structure.mu, structure.mu, 0.0, 0.0, 0.0]
+        # the velocity law (docs/physics.md §8) rewrites this pair's friction before every
+        # step from the slip speed (stepping.tangent_kernel); mu_slow is its value at rest
+        mu0 = structure.mu_static
+        pair.friction = [mu0, mu0, 0.0, 0.0, 0.0]
         pair.solref = list(cp["solref"])
         pair.solimp = list(cp["solimp"])
         pair.solreffriction = [0.0, -cp["b_f"]]
+
+    rim = structure.rim == "impact"
+    if rim:
+        _add_rim(spec, structure, settings)
 
     s = spec.add_sensor()
     s.name = "slider_contact"
     s.type = mujoco.mjtSensor.mjSENS_CONTACT
     s.objtype = mujoco.mjtObj.mjOBJ_GEOM
     s.objname = "slider"
+    if rim:
+        # the dish's contacts only; the ring's have their own sensor
+        s.reftype = mujoco.mjtObj.mjOBJ_GEOM
+        s.refname = "dish"
+        r = spec.add_sensor()
+        r.name = "rim_contact"
+        r.type = mujoco.mjtSensor.mjSENS_CONTACT
+        r.objtype = mujoco.mjtObj.mjOBJ_GEOM
+        r.objname = "slider"
+        r.reftype = mujoco.mjtObj.mjOBJ_GEOM
+        r.refname = "rim"
+        r.intprm = [1 | 2 | 8 | 32 | 64, 1, 1]
     # intprm = (data fields, reduction, slots): fields found(1) force(2) dist(8) normal(32)
     # tangent(64); reduction 1 = the slots hold the contacts of smallest distance
     s.intprm = [1 | 2 | 8 | 32 | 64, 1, contact_slots(settings)]
     return spec
+
+
+def _add_rim(spec: mujoco.MjSpec, structure: Structure, settings: MujocoSettings) -> None:
+    """The restrainer ring of rim ``impact`` (docs/physics.md §9): a vertical cylinder of
+    radius ``u_cap + r_s`` about the dish's axis, which the sphere slider touches when its
+    pivot reaches ``|q_h| = u_cap``. Like the tangent dish, it is represented exactly at the
+    slider by its tangent plane: a plane on a mocap body (``rim``), at the slider's azimuth,
+    normal pointing to the axis, moved before every step by the stepping kernel; the slider's
+    distance to it is ``u_cap - |q_h|``. Its explicit pair ``slider_rim`` is frictionless
+    (condim 1) with the ring's own stiffness and restitution (:func:`rim_parameters`)."""
+    R, rs = structure.R, settings.slider_radius
+    u_cap = structure.capacity_eff
+    radius = u_cap + rs
+    z = R - (R * R - u_cap * u_cap) ** 0.5  # pivot height at the capacity (drawing only)
+    spec.add_numeric(name="rim_circle", data=[radius, z])
+    body = spec.worldbody.add_body()
+    body.name = "rim"
+    body.mocap = True
+    body.pos = [radius, 0.0, z]
+    h = 0.5 ** 0.5  # the plane's +z turned onto -x (towards the axis): 90 deg about -y
+    body.quat = [h, 0.0, -h, 0.0]
+    g = body.add_geom()
+    g.name = "rim"
+    g.type = mujoco.mjtGeom.mjGEOM_PLANE
+    g.size = [0.2 * R, 0.2 * R, 0.01 * R]  # drawing only
+    g.contype = 0
+    g.conaffinity = 0
+    g.group = 3
+    rp = rim_parameters(structure, settings)
+    pair = spec.add_pair()
+    pair.name = "slider_rim"
+    pair.geomname1 = "rim"
+    pair.geomname2 = "slider"
+    pair.condim = 1
+    pair.solref = list(rp["solref"])
+    pair.solimp = list(rp["solimp"])
 
 
 @functools.lru_cache(maxsize=8)

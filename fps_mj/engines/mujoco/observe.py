@@ -17,7 +17,7 @@ from .settings import MujocoSettings
 class ModelIndex:
     """Addresses in qpos/qvel/sensordata, looked up by name."""
 
-    def __init__(self, m: mujoco.MjModel, rigid: bool):
+    def __init__(self, m: mujoco.MjModel, rigid: bool, structure: Structure | None = None):
         self.base_q = np.array([m.joint(f"base_{a}").qposadr[0] for a in "xyz"])
         self.base_v = np.array([m.joint(f"base_{a}").dofadr[0] for a in "xyz"])
         if rigid:
@@ -38,6 +38,27 @@ class ModelIndex:
         self.dish_zc, self.dish_radius = (
             (float(m.numeric("dish_sphere").data[0]), float(m.numeric("dish_sphere").data[1]))
             if plane else (0.0, 0.0))
+        #: the stepping kernel's friction law (docs/physics.md §8): (1 for the velocity law,
+        #: mu_slow, mu_fast, rate [s/m], pressure drop, alpha / A [1/N], index of the
+        #: slider-dish pair, sensordata index of the dish's normal force)
+        self.friction_law = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, -1.0)
+        if structure is not None and structure.velocity_law:
+            ip = m.pair("slider_dish").id
+            i_n = self.sens.start + self.sens_fields["force"].start
+            self.friction_law = (1.0, structure.mu_slow, structure.mu_fast, structure.rate,
+                                 structure.pressure_drop,
+                                 structure.pressure_alpha / structure.contact_area_eff,
+                                 float(ip), float(i_n))
+        #: the restrainer ring's plane (docs/physics.md §9): (mocap index or -1, the ring's
+        #: radius u_cap + r_s [m], its height [m]); and its contact sensor's rows, or None
+        self.rim_plane = (-1.0, 0.0, 0.0)
+        self.rim_sens = None
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rim") >= 0:
+            circle = m.numeric("rim_circle").data
+            self.rim_plane = (float(m.body_mocapid[m.body("rim").id]), float(circle[0]),
+                              float(circle[1]))
+            self.rim_sens, self.rim_slot, self.rim_fields = contact_sensor_layout(
+                m, "rim_contact")
 
 
 #: Sizes of the contact sensor's data fields, in MuJoCo's order (mjtConDataField).
@@ -94,7 +115,7 @@ class Accumulator:
         self.c0 = np.array([0.0, 0.0, structure.R])
         self.samples: list[dict] = []
         self.p = dict(ub=0.0, ubx=0.0, V=0.0, f=0.0, Nmax=-math.inf, Nmin=math.inf,
-                      uplift=0.0)
+                      uplift=0.0, rimf=0.0, rim_s=0.0)
         self.work = dict(input=0.0, friction=0.0, viscous=0.0, normal=0.0)
         self.nsteps = 0
         self.contacts_sum = 0
@@ -129,6 +150,15 @@ class Accumulator:
         F_t = -(fc[:, :, 1:2] * t1 + fc[:, :, 2:3] * t2).sum(axis=1)
         N = N_i.sum(axis=1)
         F = F_n + F_t
+        # the restrainer ring's contact (rim "impact", docs/physics.md §9), frictionless: its
+        # force on the slider, and its penetration
+        F_rim = np.zeros_like(F)
+        pen_rim = np.zeros(F.shape[0])
+        if idx.rim_sens is not None:
+            fr, dr, nr, _ = contact_arrays(sd[:, idx.rim_sens], idx.rim_slot, idx.rim_fields)
+            F_rim = -(fr[:, :, 0:1] * nr).sum(axis=1)
+            pen_rim = np.where(fr[:, 0, 0] != 0, np.maximum(-dr[:, 0], 0.0), 0.0)
+            F = F + F_rim
         f = -F[:, :2]  # eq. 3: the force the bearing resists with (on the base: -f)
         if idx.col_q is None:
             # rigid: the superstructure rides on the base; the force it needs is m_s/m of
@@ -146,7 +176,7 @@ class Accumulator:
                                   int(Phase.SLIP)))
         return dict(t=st[:, 0], ub=ub, vb=vb, u=u, N=N, f=f, F_t=F_t, F_n=F_n, V=V,
                     phase=phase, nfound=active.sum(axis=1), dist=dist, active=active,
-                    qvel=qvel, qpos=qpos, speed=speed)
+                    qvel=qvel, qpos=qpos, speed=speed, F_rim=F_rim, pen_rim=pen_rim)
 
     def mechanical_energy(self, st: np.ndarray, sd: np.ndarray) -> tuple[float, float, float]:
         """Kinetic and potential energy of one state (relative motion) [J].
@@ -170,7 +200,8 @@ class Accumulator:
             pe = (s.m_b * G * zb + s.m_s * G * (zb + u[2])
                   + 0.5 * s.k * (u[0] ** 2 + u[1] ** 2) + 0.5 * s.kz * (u[2] - uz0) ** 2)
         pen = np.where(q["active"][0], np.maximum(-q["dist"][0], 0.0), 0.0)
-        pe_contact = 0.5 * s.kv_eff * float((pen ** 2).sum())
+        pe_contact = (0.5 * s.kv_eff * float((pen ** 2).sum())
+                      + 0.5 * s.rim_stiffness_eff * float(q["pen_rim"][0] ** 2))
         return float(ke), float(pe), pe_contact
 
     def set_initial(self, state: np.ndarray, sensordata: np.ndarray) -> None:
@@ -216,6 +247,9 @@ class Accumulator:
         p["Nmax"] = max(p["Nmax"], float(q["N"].max()))
         p["Nmin"] = min(p["Nmin"], float(q["N"].min()))
         p["uplift"] += float((q["N"] <= 0).sum()) * self.dt
+        rim = np.linalg.norm(q["F_rim"], axis=1)
+        p["rimf"] = max(p["rimf"], float(rim.max()))
+        p["rim_s"] += float((rim > 0).sum()) * self.dt
 
     def _work(self, q, ag, post):
         """Work of the inertial field, friction, dashpots and normal forces over the steps [J].
@@ -236,7 +270,8 @@ class Accumulator:
             self.work["viscous"] += float((s.c * (ud[:, :2] ** 2).sum(axis=1)
                                            + s.cz * ud[:, 2] ** 2).sum() * dt)
         self.work["friction"] += float(-(q["F_t"] * vb).sum() * dt)
-        self.work["normal"] += float((q["F_n"] * vb).sum() * dt)
+        # normal forces of the dish and of the restrainer ring
+        self.work["normal"] += float(((q["F_n"] + q["F_rim"]) * vb).sum() * dt)
 
     def _events(self, q) -> None:
         """Stick/slip/liftoff/impact events from the phase changes between consecutive steps.
@@ -280,7 +315,8 @@ class Accumulator:
         p = self.p
         peaks = compute_peaks(ub_h_norm_max=p["ub"], ubx_max=p["ubx"], V_max=p["V"],
                               f_max=p["f"], N_max=p["Nmax"], N_min=p["Nmin"],
-                              uplift_s=p["uplift"], structure=self.s)
+                              uplift_s=p["uplift"], structure=self.s,
+                              rim_force_max=p["rimf"], rim_s=p["rim_s"])
         return SimulationResult(
             t=cat["t"], ub=cat["ub"], vb=cat["vb"], u=cat["u"], N=cat["N"], f=cat["f"],
             f_mu=cat["F_t"], f_pend=-cat["F_n"][:, :2], V=cat["V"], phase=cat["phase"],

@@ -43,7 +43,7 @@ class BearingProbe:
             spec.option.gravity = [0.0, 0.0, 0.0]
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self.index = ModelIndex(self.model, structure.rigid)
+        self.index = ModelIndex(self.model, structure.rigid, structure)
 
     # -- state -------------------------------------------------------------------------------
     def place_at_rest(self, ub0: float = 0.0) -> None:

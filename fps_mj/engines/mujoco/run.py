@@ -9,7 +9,7 @@ import time
 import mujoco
 import numpy as np
 
-from fps_mj.core.results import SimulationResult, Status
+from fps_mj.core.results import SimulationResult, Status, capacity_message
 from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import ParameterError, Structure
 
@@ -100,9 +100,11 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
     Returns
     -------
     SimulationResult
-        ``status`` FAILED (with the cause in ``message``) on MuJoCo warnings, NaN, a slider
-        leaving the dish or more contacts than the sensor reports; the time histories then stop
-        at the last good sample.
+        ``status`` FAILED (with the cause in ``message``) on MuJoCo warnings, NaN, more
+        contacts than the sensor reports, or (rim ``fail``) the isolator reaching its
+        displacement capacity ``Structure.capacity`` (the message names the time, located by
+        linear interpolation between the two steps that bracket it, and the displacement);
+        the time histories then stop at the last good sample.
     """
     settings = settings or MujocoSettings()
     wall0 = time.perf_counter()
@@ -122,8 +124,11 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
                          f"(plan radius {plan!r} m)")
 
     m = compile_model(structure, settings)
+    if structure.velocity_law:
+        # the stepping kernel writes the pair's friction: a private copy of the cached model
+        m = copy.copy(m)
     d = mujoco.MjData(m)
-    idx = ModelIndex(m, structure.rigid)
+    idx = ModelIndex(m, structure.rigid, structure)
     place_at_rest(m, d, structure, idx, ub0)
 
     nstep = int(math.floor(motion.duration / dt + 1e-9))
@@ -149,21 +154,44 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
             pre = np.vstack([state0[None, :], st[:-1]])
             bad_msg = warning_message(d)
             finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
-            n_ok = n if finite.all() else int(np.argmin(finite))
+            n_fin = n if finite.all() else int(np.argmin(finite))
+            n_ok = n_fin
+            # rim "fail": the first step whose end state reaches the capacity ends the run
+            cap_hit = None
+            if structure.rim == "fail":
+                rho = np.hypot(st[:n_ok, 1 + idx.base_q[0]], st[:n_ok, 1 + idx.base_q[1]])
+                over = np.flatnonzero(rho >= capacity)
+                if over.size:
+                    j = int(over[0])
+                    rho0 = float(np.hypot(*pre[j, 1 + idx.base_q[:2]]))
+                    w = (capacity - rho0) / (float(rho[j]) - rho0) if rho[j] > rho0 else 1.0
+                    w = min(max(w, 0.0), 1.0)
+                    ub_hit = ((1 - w) * pre[j, 1 + idx.base_q[:2]]
+                              + w * st[j, 1 + idx.base_q[:2]])
+                    cap_hit = ((k0 + j + w) * dt, ub_hit)
+                    n_ok = j + 1
             acc.add_chunk(pre[:n_ok], sd[:n_ok], ag[:n_ok], st[:n_ok], first_index=k0,
                           every=every)
-            if bad_msg or n_ok < n:
+            if bad_msg or n_fin < n and cap_hit is None:
                 status = Status.FAILED
                 parts = [bad_msg] if bad_msg else []
-                if n_ok < n:
-                    parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * dt:.6g} s")
+                if n_fin < n:
+                    parts.append(f"NaN in the state at t = {(k0 + n_fin + 1) * dt:.6g} s")
                 message = ("diverged: " + "; ".join(parts)
                            + f" (timestep {dt!r} s; MuJoCo would have reset the state)")
                 break
-            if acc.ub_h_max > capacity:
+            if cap_hit is not None:
                 status = Status.FAILED
-                message = (f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
-                           f"capacity {capacity:.3f} m (plan radius {plan!r} m)")
+                message = capacity_message(capacity, cap_hit[0], float(np.hypot(*cap_hit[1])))
+                acc.events.append({"t": cap_hit[0], "kind": "capacity",
+                                   "ub_x": float(cap_hit[1][0]), "ub_y": float(cap_hit[1][1])})
+                break
+            if acc.ub_h_max > capacity + settings.slider_radius:
+                # rim "impact": the slider's centre went past the ring's surface (the
+                # ring's contact, a plane, cannot hold it any more)
+                status = Status.FAILED
+                message = (f"isolator displacement {acc.ub_h_max:.3f} m: the slider passed "
+                           f"through the restrainer ring at u_cap = {capacity:.3f} m")
                 break
             if acc.max_found >= contact_slots(settings):
                 status = Status.FAILED

@@ -40,11 +40,12 @@ class MujocoSettings:
         Side of the dish facets (grid spacing for the height field; the visual mesh of the
         tangent dish) [m]. None: 0.04 R.
     plan_radius : float or None
-        Plan radius of the dish [m]; the displacement capacity is
-        ``(plan_radius - 0.02 m) R / (R + slider_radius)``. None: 0.8 R for the tangent dish
-        (capacity 0.65 m at R = 1 m, beyond the 0.49 m that the reference solver reaches on
-        the built-in Pacoima record), 0.5 R for facets and height field (whose cost grows
-        with the area).
+        Plan radius of the dish [m]. The displacement capacity is the structure's
+        (``Structure.capacity``, shared with the reference solver); the dish must reach it:
+        ``plan_radius >= u_cap (R + slider_radius) / R + 0.02 m`` (:func:`required_plan_radius`).
+        None: 0.8 R for the tangent dish, 0.5 R for facets and height field (whose cost grows
+        with the area), widened to the required radius when that is larger (at the default
+        u_cap = 0.65 R and R = 1 m: 0.8 m for every dish).
     slider_radius : float
         Radius of the sphere slider, or pivot-to-face offset of the lens [m].
     impedance : float
@@ -145,9 +146,17 @@ class MujocoSettings:
 
     def plan_radius_for(self, structure: Structure) -> float:
         """Dish plan radius [m]."""
+        need = required_plan_radius(structure, self)
         if self.plan_radius is not None:
+            if self.plan_radius < need * (1 - 1e-12):
+                raise ParameterError(
+                    f"plan_radius ({self.plan_radius!r} m) is too small for the displacement "
+                    f"capacity u_cap = {structure.capacity_eff:g} m: it needs >= {need:.6g} m",
+                    argument="plan_radius", value=self.plan_radius)
             return self.plan_radius
-        return (0.8 if self.dish == "tangent" else 0.5) * structure.R
+        default = (0.8 if self.dish == "tangent" else 0.5) * structure.R
+        # the default where it holds the capacity (to rounding: 0.65 R at R = 1 m is 0.8 m)
+        return default if default >= need * (1 - 1e-12) else need
 
 
 def _check_positive_setting(name: str, value) -> None:
@@ -191,9 +200,47 @@ def contact_parameters(structure: Structure, settings: MujocoSettings) -> dict:
 
 
 
+def required_plan_radius(structure: Structure, settings: MujocoSettings) -> float:
+    """Plan radius [m] the dish needs for the structure's displacement capacity u_cap: the
+    contact point lies (R + r_s)/R farther out than the pivot, plus :data:`RIM_MARGIN`."""
+    R = structure.R
+    return structure.capacity_eff * (R + settings.slider_radius) / R + RIM_MARGIN
+
+
 def capacity(structure: Structure, settings: MujocoSettings) -> float:
-    """Displacement capacity of the dish [m]: the pivot position at which the contact point
-    reaches the plan radius less :data:`RIM_MARGIN` (the contact point lies (R + r_s)/R
-    farther out than the pivot)."""
-    plan = settings.plan_radius_for(structure)
-    return (plan - RIM_MARGIN) * structure.R / (structure.R + settings.slider_radius)
+    """Displacement capacity u_cap [m]: the structure's, the same in both engines
+    (``Structure.capacity``; the dish's plan radius is checked to reach it)."""
+    settings.plan_radius_for(structure)  # raises if the dish is too small
+    return structure.capacity_eff
+
+
+def rim_parameters(structure: Structure, settings: MujocoSettings) -> dict:
+    """``solref``/``solimp`` of the restrainer ring's contact (rim ``impact``), by the same
+    mapping as the dish's (:func:`contact_parameters`) from ``k_r`` and ``c_r``
+    (``Structure.rim_damping``), on the same effective mass."""
+    m = contact_mass(structure)
+    d = settings.impedance
+    k_s = (1 - d) * structure.rim_stiffness_eff / m
+    b_s = (1 - d) * structure.rim_damping / m
+    return {"solref": (-k_s, -b_s), "solimp": (d, d, 1.0e-3, 0.5, 2.0), "m_eff": m}
+
+
+def check_bearing(structure: Structure, settings: MujocoSettings) -> None:
+    """Raise ParameterError for bearing options this dish build cannot represent: the
+    velocity law writes the explicit slider-dish pair's friction before every step (tangent
+    dish with its pair, i.e. ``friction_relaxation_steps`` set); the restrainer ring is a
+    plane that follows the slider's azimuth, as the tangent dish follows its position
+    (tangent dish, sphere slider)."""
+    pair = settings.dish == "tangent" and settings.friction_relaxation_steps is not None
+    if structure.velocity_law and not pair:
+        raise ParameterError(
+            "friction 'velocity' needs the tangent dish with its explicit contact pair "
+            f"(dish 'tangent', friction_relaxation_steps set); got dish {settings.dish!r}, "
+            f"friction_relaxation_steps {settings.friction_relaxation_steps!r}",
+            argument="friction", value=structure.friction)
+    if structure.rim == "impact" and not (settings.dish == "tangent"
+                                          and settings.slider == "sphere"):
+        raise ParameterError(
+            f"rim 'impact' needs the tangent dish and the sphere slider; got dish "
+            f"{settings.dish!r}, slider {settings.slider!r}", argument="rim",
+            value=structure.rim)

@@ -29,7 +29,16 @@ def warning_message(d: mujoco.MjData) -> str | None:
 
 
 def place_dish(m: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex) -> None:
-    """Move the tangent-plane dish (if any) to the slider's nearest surface point."""
+    """Move the tangent-plane dish (if any) to the slider's nearest surface point, and the
+    restrainer ring's plane (if any) to the slider's azimuth (as the stepping kernel does)."""
+    if idx.rim_plane[0] >= 0:
+        q = d.qpos[idx.base_q]
+        rh = float(np.hypot(q[0], q[1]))
+        c, s = (q[0] / rh, q[1] / rh) if rh > 0 else (1.0, 0.0)
+        im, radius, z = int(idx.rim_plane[0]), idx.rim_plane[1], idx.rim_plane[2]
+        d.mocap_pos[im] = [radius * c, radius * s, z]
+        h = 0.5 ** 0.5
+        d.mocap_quat[im] = [h, h * s, -h * c, 0.0]
     if idx.dish_mocap < 0:
         return
     pos, quat = mujoco_dish.tangent_pose(d.qpos[idx.base_q], radius=idx.dish_radius,
@@ -75,6 +84,16 @@ def tangent_kernel():
     forces, then calls MuJoCo's own ``mj_step`` through its C API (the library the bindings
     loaded), and records the state and sensors. Per step this costs about what the rollout
     loop does, instead of the ~8 us of a Python-level loop.
+
+    Bearing options (docs/physics.md §8-9), also before every step:
+
+    - the velocity friction law (``law[0] = 1``): the explicit slider-dish pair's friction
+      ``pair_friction[ip, 0:2]`` is set to ``mu(v, N)`` (eq. 8.1) with ``v`` the slip speed of
+      the state the step starts from (the base velocity less its part along the dish normal)
+      and ``N`` the dish's normal force of the previous step (the contact sensor's first slot);
+      MuJoCo reads the pair's friction in this step's collision, so the friction cone of the
+      constraint solve that makes ``v_{k+1}`` has the coefficient of ``v_k``: a lag of one step;
+    - the restrainer ring (``rim[0] >= 0``): its plane moved to the slider's azimuth.
     """
     import ctypes
     import glob
@@ -90,12 +109,41 @@ def tangent_kernel():
 
     @numba.njit(nogil=True, cache=True)
     def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
-            bq, im, zc, radius, out_q, out_v, out_sd):
+            bq, im, zc, radius, out_q, out_v, out_sd, pair_friction, bv, law, rim):
         n = xfrc.shape[0]
+        velocity_law = law[0] > 0.5
+        ip = int(law[6])
+        i_n = int(law[7])
+        im_rim = int(rim[0])
         for k in range(n):
             wx, wy, wz = qpos[bq[0]], qpos[bq[1]], qpos[bq[2]] - zc
             r = np.sqrt(wx * wx + wy * wy + wz * wz)
             ux, uy, uz = wx / r, wy / r, wz / r
+            if velocity_law:
+                # slip speed |v - (v.u) u| at the step's start; mu(v, N), eq. 8.1
+                vx, vy, vz = qvel[bv[0]], qvel[bv[1]], qvel[bv[2]]
+                vn = vx * ux + vy * uy + vz * uz
+                tx, ty, tz = vx - vn * ux, vy - vn * uy, vz - vn * uz
+                speed = np.sqrt(tx * tx + ty * ty + tz * tz)
+                fast = law[2]
+                if law[4] != 0.0 and i_n >= 0:
+                    nf = sensordata[i_n]
+                    fast -= law[4] * np.tanh(law[5] * (nf if nf > 0.0 else 0.0))
+                mu = fast - (fast - law[1]) * np.exp(-law[3] * speed)
+                pair_friction[ip, 0] = mu
+                pair_friction[ip, 1] = mu
+            if im_rim >= 0:
+                # the ring's tangent plane at the slider's azimuth, normal towards the axis
+                rh = np.sqrt(wx * wx + wy * wy)
+                cx, sy = (wx / rh, wy / rh) if rh > 0.0 else (1.0, 0.0)
+                mocap_pos[im_rim, 0] = rim[1] * cx
+                mocap_pos[im_rim, 1] = rim[1] * sy
+                mocap_pos[im_rim, 2] = rim[2]
+                h = np.sqrt(0.5)
+                mocap_quat[im_rim, 0] = h
+                mocap_quat[im_rim, 1] = h * sy
+                mocap_quat[im_rim, 2] = -h * cx
+                mocap_quat[im_rim, 3] = 0.0
             mocap_pos[im, 0] = radius * ux
             mocap_pos[im, 1] = radius * uy
             mocap_pos[im, 2] = zc + radius * uz
@@ -128,6 +176,8 @@ class TangentStepper:
             raise RuntimeError("the tangent-plane stepper expects a model without actuators")
         self.m, self.d, self.idx = m, d, idx
         self.run = tangent_kernel()
+        self.law = np.asarray(idx.friction_law, dtype=np.float64)
+        self.rim = np.asarray(idx.rim_plane, dtype=np.float64)
 
     def __enter__(self):
         return self
@@ -146,7 +196,8 @@ class TangentStepper:
         done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
                         d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc),
                         idx.base_q.astype(np.int64), idx.dish_mocap, idx.dish_zc,
-                        idx.dish_radius, out_q, out_v, out_sd)
+                        idx.dish_radius, out_q, out_v, out_sd, m.pair_friction,
+                        idx.base_v.astype(np.int64), self.law, self.rim)
         t = t0 + m.opt.timestep * np.arange(1, n + 1)
         st = np.column_stack([t, out_q, out_v])
         if done < n:
