@@ -29,7 +29,10 @@ processes by default, or an existing cluster by scheduler address. Runs that sha
 motion, engine and case are batched into one task; each ground motion is loaded once, by the
 client, and sent to the workers with the tasks, so workers need fps-mj installed but not the
 record files. A run that fails (bad record, solver failure, any exception) becomes a row with
-status ``failed`` and its message; the sweep goes on.
+status ``failed`` and its message; the sweep goes on. A run that reaches its bearing's
+displacement capacity with ``rim = "fail"`` is an outcome, not a crash: its row has status
+``capacity`` (the time and displacement in its message, no peaks), a rerun keeps it, it does
+not count as failed, and the figures mark it.
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ from typing import Callable
 from fps_mj import engines as _engines
 from fps_mj.core.errors import InputError
 from fps_mj.core.params import describe
-from fps_mj.core.results import PEAK_KEYS, Status, atomic_write_text
+from fps_mj.core.results import PEAK_KEYS, Status, atomic_write_text, capacity_time
 from fps_mj.core.runspec import MotionSpec, RunSpec, key_of, sweepable
 from fps_mj.core.structure import Structure
 
@@ -64,6 +67,8 @@ CASES = _engines.get("reference").cases()
 
 #: The fixed leading columns of results.csv (docs/interface.md).
 CORE_COLUMNS = ("record", "components", "T0", "alpha", "beta", "engine", "case")
+#: Row statuses that are final: a rerun keeps them (a failed row is retried).
+_FINAL = (Status.SUCCESS.value, Status.CAPACITY.value)
 #: Status columns, after the other swept parameters.
 STATUS_COLUMNS = ("status", "message", "wall_s")
 
@@ -521,7 +526,10 @@ def _run_one(run: dict, motion) -> dict:
                            time.thread_time() - c0)
     wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
     if not result.success:
-        return _failed_row(run, " ".join(str(result.message).split()) or "failed", wall, cpu)
+        row = _failed_row(run, " ".join(str(result.message).split()) or "failed", wall, cpu)
+        if capacity_time(result.message) is not None:
+            row["status"] = Status.CAPACITY.value  # an outcome (rim "fail"), not a crash
+        return row
     peaks = {k: result.peaks.get(k) for k in PEAK_KEYS}
     bad = [k for k, v in peaks.items() if v is None or not math.isfinite(float(v))]
     if bad:
@@ -729,6 +737,8 @@ class SweepReport:
     out_dir : Path
     total, computed, reused, failed : int
         Runs in the sweep, computed now, taken from the journal, and failed (in the table).
+    capacity : int
+        Runs that reached their displacement capacity (status ``capacity``; not failed).
     wall_s : float
         Wall time of the whole call [s], cluster start included.
     compute_s : float
@@ -746,6 +756,7 @@ class SweepReport:
     compute_s: float
     workers: int
     plots: list
+    capacity: int = 0
 
 
 def _batches(todo: list[dict], nworkers: int, batch: int | None) -> list[list[dict]]:
@@ -876,7 +887,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
     try:
         _prepare_dir(spec, out, overwrite=overwrite)
         rows = read_journal(out / _JOURNAL, repair=True)
-        todo = [r for r in runs if rows.get(r["key"], {}).get("status") != Status.SUCCESS.value]
+        todo = [r for r in runs if rows.get(r["key"], {}).get("status") not in _FINAL]
         reused = len(runs) - len(todo)
         atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
         computed, compute_s, nworkers = 0, 0.0, 0
@@ -894,7 +905,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
             atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))
         keys = {r["key"] for r in runs}
         failed = sum(1 for k, r in rows.items()
-                     if k in keys and r.get("status") != Status.SUCCESS.value)
+                     if k in keys and r.get("status") not in _FINAL)
+        capacity = sum(1 for k, r in rows.items()
+                       if k in keys and r.get("status") == Status.CAPACITY.value)
         made = []
         if plots:
             from fps_mj.studies import sweep_plots
@@ -905,7 +918,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | os.PathLike, *, workers: int | Non
         lock.release()
     return SweepReport(out_dir=out, total=len(runs), computed=computed, reused=reused,
                        failed=failed, wall_s=time.perf_counter() - wall0, compute_s=compute_s,
-                       workers=nworkers, plots=made)
+                       workers=nworkers, plots=made, capacity=capacity)
 
 
 def _compute(todo, rows, out, columns, runs, *, workers, scheduler, batch, processes, progress,
@@ -967,7 +980,7 @@ def _compute(todo, rows, out, columns, runs, *, workers, scheduler, batch, proce
                 rows.update({r["key"]: r for r in new})
                 done += len(new)
                 computed_runs += len(new)
-                failed += sum(1 for r in new if r["status"] != Status.SUCCESS.value)
+                failed += sum(1 for r in new if r["status"] not in _FINAL)
                 now = time.perf_counter()
                 if now - last_csv > 2.0:
                     atomic_write_text(out / _RESULTS, _table_text(columns, runs, rows))

@@ -14,7 +14,10 @@ cases or components it compares); each curve is one variant of the other swept p
   |ub| and |V| (Fig. 11; negative: unidirectional analysis underestimates).
 
 σ is the sample standard deviation over the records (ddof = 1); with one record there is no
-band. Statistics are taken over the successful runs only.
+band. Statistics are taken over the successful runs only. Runs that reached their bearing's
+displacement capacity (status ``capacity``, rim ``fail``) have no peaks; the spectra and the
+Fig. 8/9-style error plots mark their periods with red crosses along the T0 axis
+(:func:`_mark_capacity`), one per run, so that a spectrum shows where the capacity is exceeded.
 """
 
 from __future__ import annotations
@@ -150,6 +153,18 @@ def _plot_curves(plt, ax, curves, vary, *, ylabel):
     return drawn
 
 
+def _mark_capacity(ax, rows: list[dict]) -> int:
+    """Red crosses at the periods of runs that reached their displacement capacity, just
+    above the T0 axis (axes coordinates in y); returns how many."""
+    T = [float(r["T0"]) for r in rows]
+    if not T:
+        return 0
+    ax.plot(T, [0.03] * len(T), "x", color="tab:red", ms=7, mew=1.5, ls="none",
+            transform=ax.get_xaxis_transform(), clip_on=False,
+            label=f"capacity reached ({len(T)} run{'s' if len(T) > 1 else ''}; no peaks)")
+    return len(T)
+
+
 def _error(a, b):
     return (a - b) / b
 
@@ -165,6 +180,7 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
         Folder for the PNG files (created).
     """
     ok = [r for r in rows if r.get("status") == "success"]
+    cap = [r for r in rows if r.get("status") == "capacity"]
     if len({_h(r["T0"]) for r in ok}) < 2:
         return []
     plt = _pyplot()
@@ -183,6 +199,7 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
     for ax, (key, text) in zip(axes, (_DEFORMATION, _SHEAR)):
         unit = " [m]" if key == "ub_max_m" else " [-]"
         n += _plot_curves(plt, ax, _curves(ok, key, vary), vary, ylabel=text + unit)
+        _mark_capacity(ax, cap)
     if n:
         made.append(_finish(fig, axes, out / "spectra.png", "Peak response spectra"))
     plt.close(fig)
@@ -215,6 +232,9 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
             n += _plot_curves(plt, ax, curves, vary_c,
                               ylabel=f"error in {text}\n(peak − peak_IV) / peak_IV [-]")
             ax.axhline(0.0, color="k", lw=0.6)
+            _mark_capacity(ax, [r for r in cap if (r["engine"] == "reference" and r["case"]
+                                                   in (*num_cases, "IV"))
+                                or (r["engine"] == "mujoco" and "mujoco" in num_cases)])
         if n:
             made.append(_finish(fig, axes, out / name, title))
         plt.close(fig)
