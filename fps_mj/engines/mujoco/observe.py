@@ -285,7 +285,7 @@ class Accumulator:
         """
         pen = np.linalg.norm(q["ub"] - self.c0, axis=1) - self.s.R
         cur = dict(t=q["t"], phase=q["phase"], speed=q["speed"], N=q["N"], pen=pen,
-                   ub=q["ub"][:, :2])
+                   ub=q["ub"][:, :2], rim=np.linalg.norm(q["F_rim"], axis=1))
         if self._prev is not None:
             cur = {k: np.concatenate([self._prev[k], v]) for k, v in cur.items()}
         self._prev = {k: v[-1:] for k, v in cur.items()}
@@ -309,6 +309,22 @@ class Accumulator:
             ub = (1 - w) * cur["ub"][i] + w * cur["ub"][i + 1]
             self.events.append({"t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]),
                                 "kind": kind, "ub_x": float(ub[0]), "ub_y": float(ub[1])})
+        # the restrainer ring (rim "impact"): contact where its penetration |q_h| - u_cap
+        # crosses zero, release at the first step without its force
+        on = cur["rim"] > 0
+        p_rim = np.linalg.norm(cur["ub"], axis=1) - self.s.capacity_eff
+        for i in np.flatnonzero(on[1:] != on[:-1]):
+            if on[i + 1]:
+                y0, y1 = p_rim[i], p_rim[i + 1]
+                w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+                kind = "rim_impact"
+            else:
+                w, kind = 1.0, "rim_release"
+            ub = (1 - w) * cur["ub"][i] + w * cur["ub"][i + 1]
+            self.events.append({"t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]),
+                                "kind": kind, "ub_x": float(ub[0]), "ub_y": float(ub[1])})
+        if on.any():
+            self.events.sort(key=lambda e: e["t"])
 
     def result(self, *, status, message, params, wall_s) -> SimulationResult:
         cat = {k: np.concatenate([smp[k] for smp in self.samples]) for k in self.samples[0]}
