@@ -71,8 +71,9 @@ def test_kelvin_voigt_restitution_closed_form_against_integration():
     # integration (rtol 1e-10)
     from scipy.integrate import solve_ivp
 
+    w = 100.0  # [rad/s]; the restitution does not depend on it
     for zeta in (0.05, 0.255, 0.5):
-        w = 100.0
+
 
         def rhs(_t, y, zeta=zeta):
             return [y[1], -w * w * y[0] - 2 * zeta * w * y[1]]
