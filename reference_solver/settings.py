@@ -29,6 +29,12 @@ class ReferenceSettings:
         Slip speed [m/s] below which the 2-D slip direction is taken on its slow manifold
         (the direction of the tangential drive), where its relaxation is too stiff to follow
         explicitly (see :func:`reference_solver.equations.slip_direction`).
+    velocity_slip_direction_speed : float
+        The same slip speed [m/s] under the velocity friction law (docs/physics.md §8). Between
+        mu_slow N and mu_fast N the base creeps at small speeds for long stretches, where the
+        direction's relaxation |F_t| / (m s) is stiff (2900 1/s at 1 mm/s for the default
+        structure); 1e-4 m/s changes the Corralitos xyz peaks by at most 2e-9 against 1e-6 and
+        takes 36 % fewer steps (tests/test_friction_velocity.py, benchmarks/friction_study.py).
     max_events : int
         Event budget (stick-slip changes, liftoffs, impacts); exceeding it fails the run.
     """
@@ -38,6 +44,8 @@ class ReferenceSettings:
     slip_direction_speed: float = param(
         1e-6, "m/s", "slip speed below which the 2-D slip direction is taken on its slow "
         "manifold")
+    velocity_slip_direction_speed: float = param(
+        1e-4, "m/s", "the same under the velocity friction law (slow creep)")
     max_steps: int = param(5_000_000, "-", "step budget")
     max_events: int = param(200_000, "-", "event budget")
 
@@ -53,6 +61,11 @@ class ReferenceSettings:
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ParameterError(f"{name} must be an int >= 1, got {v!r}", argument=name,
                                      value=v)
+        if not self.velocity_slip_direction_speed > 0:
+            raise ParameterError(f"velocity_slip_direction_speed must be > 0 [m/s], got "
+                                 f"{self.velocity_slip_direction_speed!r}",
+                                 argument="velocity_slip_direction_speed",
+                                 value=self.velocity_slip_direction_speed)
         if not self.slip_direction_speed > 0:
             raise ParameterError(f"slip_direction_speed must be > 0 [m/s], got "
                                  f"{self.slip_direction_speed!r}",

@@ -33,7 +33,8 @@ if tuple(eq.CASE_CODES) != CASES:  # pragma: no cover - a programming error
 
 def _params(structure: Structure, case: int, settings: ReferenceSettings) -> np.ndarray:
     p = np.zeros(eq.NP)
-    p[eq.P_SSLAVE] = settings.slip_direction_speed
+    p[eq.P_SSLAVE] = (settings.velocity_slip_direction_speed if structure.velocity_law
+                      else settings.slip_direction_speed)
     p[eq.P_CASE] = case
     p[eq.P_RIGID] = 1.0 if structure.rigid else 0.0
     p[eq.P_MS] = structure.m_s

@@ -196,6 +196,21 @@ def test_mujoco_against_reference_on_corralitos_xyz_with_the_velocity_law():
     assert abs(ref.peaks["V_max_over_msg"] / coulomb.peaks["V_max_over_msg"] - 1) > 0.05
 
 
+def test_slaved_slip_direction_speed_of_the_velocity_law_is_converged():
+    # the velocity law's slaving speed (ReferenceSettings, 1e-4 m/s) against the Coulomb
+    # runs' 1e-6: peaks within 1e-7 (measured 2e-9), far below every tolerance here
+    from reference_solver import ReferenceSettings
+
+    motion = gm.load_record("corralitos", components="xyz")
+    s = Structure(**VEL)
+    a = rs.simulate(s, motion, case="IV")
+    b = rs.simulate(s, motion, case="IV",
+                    settings=ReferenceSettings(velocity_slip_direction_speed=1e-6))
+    for k in ("ub_max_m", "V_max_over_msg", "N_max_over_W", "f_max_over_W"):
+        assert a.peaks[k] == pytest.approx(b.peaks[k], rel=1e-7), k
+    assert a.params["solver_steps"] < b.params["solver_steps"]
+
+
 def test_energy_balance_holds_with_the_velocity_law():
     # friction dissipation is the integral of mu(v) N v dt: the reference's balance closes to
     # its integration tolerance (as the Coulomb runs, tests/test_reference_consistency.py)
