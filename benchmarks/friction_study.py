@@ -112,16 +112,22 @@ def speed(repeat: int) -> None:
                  for k, s in cases.items()})
     for f in runs.values():  # warm: numba kernels, compiled models
         assert f().success
+    print(f"best of {repeat}, interleaved; wall and thread CPU time [s]")
+    print("| engine | Coulomb wall | μ(v) wall | ratio | Coulomb CPU | μ(v) CPU | ratio | limit |")
+    print("|---|---|---|---|---|---|---|---|")
     best = {k: math.inf for k in runs}
+    best_cpu = {k: math.inf for k in runs}
     for _ in range(repeat):
         for k, f in runs.items():  # interleaved, so a busy spell hits both alike
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             f()
             best[k] = min(best[k], time.perf_counter() - t0)
+            best_cpu[k] = min(best_cpu[k], time.thread_time() - c0)
     for engine, limit in (("reference", 1.20), ("mujoco", 1.10)):
         c, v = best[(engine, "coulomb")], best[(engine, "velocity")]
-        print(f"{engine:9s}: coulomb {c:.3f} s, velocity {v:.3f} s (best of {repeat}); "
-              f"ratio {v / c:.3f} (limit {limit:.2f})")
+        cc, vc = best_cpu[(engine, "coulomb")], best_cpu[(engine, "velocity")]
+        print(f"| {engine} | {c:.3f} | {v:.3f} | {v / c:.3f} | {cc:.3f} | {vc:.3f} | "
+              f"{vc / cc:.3f} | {limit:.2f} |")
 
 
 def main(argv=None) -> int:
