@@ -233,8 +233,12 @@ class Structure:
                 f"mu_fast - pressure_drop must be >= mu_slow ({self.mu_slow!r}), got {value!r}",
                 argument="mu_fast", value=self.mu_fast)
         if self.capacity is not None:
-            check_number("capacity", self.capacity, low=0.0, low_open=True,
-                         high=0.95 * self.R, unit="m", error=ParameterError)
+            check_number("capacity", self.capacity, low=0.0, low_open=True, unit="m",
+                         error=ParameterError)
+            if self.capacity > 0.95 * self.R:  # the reference needs the slider on the sphere
+                raise ParameterError(f"capacity must be <= 0.95 R = {0.95 * self.R:g} m, got "
+                                     f"{self.capacity!r}", argument="capacity",
+                                     value=self.capacity)
         if self.rim not in RIM_BEHAVIOURS:
             raise ParameterError(f"rim must be one of {', '.join(RIM_BEHAVIOURS)}, got "
                                  f"{self.rim!r}", argument="rim", value=self.rim)

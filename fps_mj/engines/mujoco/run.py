@@ -219,5 +219,9 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
         mujoco_contacts_per_step_max=acc.max_found,
         mujoco_stick_speed=settings.stick_speed,
     )
+    if structure.velocity_law:
+        # docs/physics.md §8: when the coefficient is set, for reading a run's files
+        params["mujoco_friction_update"] = ("slider_dish pair_friction = mu(v_k, N_k-1) before "
+                                            "each mj_step (one-step lag)")
     return acc.result(status=status, message=message, params=params, wall_s=wall)
 
