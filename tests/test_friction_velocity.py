@@ -179,9 +179,11 @@ def test_infinite_rate_is_coulomb_at_mu_fast():
     assert np.abs(m.ub[:, 0] - mj_c.ub[:, 0]).max() < 2e-4
 
 
-def test_mujoco_against_reference_on_corralitos_xyz_with_the_velocity_law():
-    # validate's tolerances (|ub| 2 %, V 3 %, N 3 %, ub NRMSE 5 %), the issue's
-    s = Structure(**VEL)
+@pytest.mark.parametrize("pressure_drop", [0.0, 0.02])
+def test_mujoco_against_reference_on_corralitos_xyz_with_the_velocity_law(pressure_drop):
+    # validate's tolerances (|ub| 2 %, V 3 %, N 3 %, ub NRMSE 5 %), the issue's; with and
+    # without the pressure law (MuJoCo's N is the previous step's there)
+    s = Structure(**VEL, pressure_drop=pressure_drop)
     motion = gm.load_record("corralitos", components="xyz")
     ref = rs.simulate(s, motion, case="IV")
     mj = mujoco_simulate(s, motion)
@@ -236,3 +238,28 @@ def test_cached_model_is_not_changed_by_a_velocity_run():
     r = mujoco_simulate(s, gm.free(1.0), ub0=0.2)
     assert r.success
     np.testing.assert_array_equal(m.pair_friction, before)
+
+
+def test_the_law_is_a_simulate_flag_a_sweep_axis_and_in_summary_params(tmp_path):
+    import json
+
+    from fps_mj.cli.main import main
+    from fps_mj.studies.sweep import PARAM_INFO, expand_runs, run_spec, spec_from_dict
+
+    for name in ("friction", "mu_slow", "mu_fast", "rate", "pressure_drop", "pressure_alpha",
+                 "contact_area", "capacity", "rim", "rim_stiffness", "rim_restitution"):
+        assert name in PARAM_INFO
+    runs = expand_runs(spec_from_dict({"records": ["free"], "T0": [0.5],
+                                       "friction": ["coulomb", "velocity"],
+                                       "mu_slow": [0.04, 0.05]}))
+    assert {(run_spec(r).structure.friction, run_spec(r).structure.mu_slow)
+            for r in runs} == {("coulomb", 0.04), ("coulomb", 0.05), ("velocity", 0.04),
+                               ("velocity", 0.05)}
+    rc = main(["simulate", "--record", "free", "--duration", "1", "--friction", "velocity",
+               "--mu-slow", "0.05", "--mu-fast", "0.11", "--rate", "25", "--ub0", "0.1",
+               "--out", str(tmp_path)])
+    assert rc == 0
+    p = json.loads((tmp_path / "summary.json").read_text())["params"]
+    assert (p["friction"], p["mu_slow"], p["mu_fast"], p["rate"]) == ("velocity", 0.05, 0.11,
+                                                                       25.0)
+    assert p["capacity"] == pytest.approx(0.65) and p["rim"] == "fail"
