@@ -211,3 +211,23 @@ def test_capacity_runs_are_marked_on_the_plots(tmp_path):
         sweep_plots._mark_capacity = orig
     assert any(p.name == "fig8_case_I_vs_IV.png" for p in made)
     assert calls and max(calls) == 1
+
+
+@pytest.mark.parametrize("T0", [0.0, 0.5])
+def test_rim_blow_high_on_the_dish_lifts_off_alike_in_mujoco_and_the_gap_model(T0):
+    # the 1 g, 2 s pulse drives the slider into the ring at 0.65 R, where the horizontal blow
+    # unloads the steep dish: both MuJoCo and the reference's gap model fly. validate's
+    # uplift tolerances (flight time 10 %), |ub| 2 %; the ring's force peak 5 % (the
+    # dashpot's jump at contact, above). Measured: uplift 5.477 / 5.484 s (rigid),
+    # 1.236 / 1.236 s (T0 = 0.5 s); ring force 1.2 %, 1.0 %; |ub| < 0.1 %
+    s = Structure(T0=T0, rim="impact")
+    motion = gm.pulse("x", 1.0, 2.0)
+    ref = rs.simulate(s, motion, case="physical")
+    mj = mujoco_simulate(s, motion)
+    assert ref.success and mj.success, (ref.message, mj.message)
+    assert ref.peaks["uplift_s"] > 1.0
+    assert mj.peaks["uplift_s"] == pytest.approx(ref.peaks["uplift_s"], rel=0.10)
+    assert mj.peaks["ub_max_m"] == pytest.approx(ref.peaks["ub_max_m"], rel=0.02)
+    assert mj.peaks["rim_force_max_over_W"] == pytest.approx(
+        ref.peaks["rim_force_max_over_W"], rel=0.05)
+    assert mj.peaks["rim_s"] == pytest.approx(ref.peaks["rim_s"], rel=0.05)
