@@ -322,9 +322,22 @@ class Structure:
             self.rim_stiffness_eff * self.rim_mass)
 
     def describe(self) -> str:
-        """One line with every parameter and its unit, for report headers."""
+        """One line with every parameter in use and its unit, for report headers (the
+        velocity law's with ``friction = velocity`` only, ``mu`` with Coulomb only, the
+        pressure law's with a pressure drop, the ring's with ``rim = impact``)."""
+        unused = set()
+        if self.velocity_law:
+            unused.add("mu")
+            if self.pressure_drop == 0:
+                unused.update(("pressure_drop", "pressure_alpha", "contact_area"))
+        else:
+            unused.update(("mu_slow", "mu_fast", "rate", "pressure_drop", "pressure_alpha",
+                           "contact_area"))
+        if self.rim != "impact":
+            unused.update(("rim_stiffness", "rim_restitution"))
         return ", ".join(f"{p.symbol} = {_fmt(getattr(self, p.name), p)}"
-                         for p in describe(type(self)) if getattr(self, p.name) is not None)
+                         for p in describe(type(self))
+                         if getattr(self, p.name) is not None and p.name not in unused)
 
     # --- derived quantities (docs/physics.md §1) -------------------------------------------------
     @property
