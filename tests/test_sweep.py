@@ -367,6 +367,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
     ("fig6_normal_force.toml", 540), ("fig8_case_I_vs_IV.toml", 120),
     ("fig9_cases_vs_IV.toml", 240), ("fig11_bidirectional.toml", 120),
     ("mujoco_vs_reference.toml", 90), ("mujoco_settings.toml", 27),
+    ("capacity_spectrum.toml", 240),
 ])
 def test_example_specs_parse(name, runs):
     assert len(expand_runs(load_spec(EXAMPLES / name))) == runs
