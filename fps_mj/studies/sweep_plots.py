@@ -155,14 +155,22 @@ def _plot_curves(plt, ax, curves, vary, *, ylabel):
 
 def _mark_capacity(ax, rows: list[dict]) -> int:
     """Red crosses at the periods of runs that reached their displacement capacity, just
-    above the T0 axis (axes coordinates in y); returns how many."""
-    T = [float(r["T0"]) for r in rows]
-    if not T:
+    above the T0 axis (axes coordinates in y), with the number of such runs at each period
+    (the curves' means there are over the other records only); returns how many runs."""
+    if not rows:
         return 0
-    ax.plot(T, [0.03] * len(T), "x", color="tab:red", ms=7, mew=1.5, ls="none",
-            transform=ax.get_xaxis_transform(), clip_on=False,
-            label=f"capacity reached ({len(T)} run{'s' if len(T) > 1 else ''}; no peaks)")
-    return len(T)
+    count: dict[float, int] = {}
+    for r in rows:
+        count[float(r["T0"])] = count.get(float(r["T0"]), 0) + 1
+    T = sorted(count)
+    tr = ax.get_xaxis_transform()
+    ax.plot(T, [0.04] * len(T), "x", color="tab:red", ms=7, mew=1.5, ls="none", transform=tr,
+            clip_on=False, label=f"capacity reached ({len(rows)} run{'s' if len(rows) > 1 else ''}"
+            f", number per period; no peaks)")
+    for t in T:
+        ax.text(t, 0.07, str(count[t]), transform=tr, ha="center", va="bottom", fontsize=6,
+                color="tab:red")
+    return len(rows)
 
 
 def _error(a, b):
