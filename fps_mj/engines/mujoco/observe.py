@@ -270,8 +270,13 @@ class Accumulator:
             self.work["viscous"] += float((s.c * (ud[:, :2] ** 2).sum(axis=1)
                                            + s.cz * ud[:, 2] ** 2).sum() * dt)
         self.work["friction"] += float(-(q["F_t"] * vb).sum() * dt)
-        # normal forces of the dish and of the restrainer ring
-        self.work["normal"] += float(((q["F_n"] + q["F_rim"]) * vb).sum() * dt)
+        self.work["normal"] += float((q["F_n"] * vb).sum() * dt)
+        if self.idx.rim_sens is not None:
+            # the restrainer ring's force, on the step's mean velocity: with v_{k+1} alone a
+            # force F over a step adds F^2 dt^2 / (2 m) to the kinetic energy it accounts for
+            # (semi-implicit Euler), 4 % of a ring impact's energy at the default step
+            v_mid = 0.5 * (vb + q["vb"])
+            self.work["normal"] += float((q["F_rim"] * v_mid).sum() * dt)
 
     def _events(self, q) -> None:
         """Stick/slip/liftoff/impact events from the phase changes between consecutive steps.
