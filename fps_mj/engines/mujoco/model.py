@@ -67,6 +67,12 @@ Events: stick/slip from the slip speed crossing ``stick_speed``, liftoff/impact 
 and return of contact, each located by linear interpolation between the two steps that
 bracket it (``Accumulator._events``).
 
+Bearing options beyond the paper (docs/physics.md §8-9): the velocity friction law rewrites the
+explicit ``slider_dish`` pair's friction before every step (``stepping.tangent_kernel``, a lag
+of one step); the restrainer ring of rim ``impact`` is a second tangent plane, on the mocap
+body ``rim``, with its own frictionless pair ``slider_rim`` and contact sensor (:func:`_add_rim`).
+Neither is in the model unless asked for: the default model is unchanged.
+
 Outputs follow :class:`fps_mj.core.results.SimulationResult`; peaks are taken at every step.
 A run with any MuJoCo warning, a NaN in the state, or a slider that leaves the dish is FAILED.
 """
