@@ -14,7 +14,10 @@ cases or components it compares); each curve is one variant of the other swept p
   |ub| and |V| (Fig. 11; negative: unidirectional analysis underestimates).
 
 σ is the sample standard deviation over the records (ddof = 1); with one record there is no
-band. Statistics are taken over the successful runs only.
+band. Statistics are taken over the successful runs only. Runs that reached their bearing's
+displacement capacity (status ``capacity``, rim ``fail``) have no peaks; the spectra and the
+Fig. 8/9-style error plots mark their periods with red crosses along the T0 axis
+(:func:`_mark_capacity`), one per run, so that a spectrum shows where the capacity is exceeded.
 """
 
 from __future__ import annotations
@@ -150,6 +153,26 @@ def _plot_curves(plt, ax, curves, vary, *, ylabel):
     return drawn
 
 
+def _mark_capacity(ax, rows: list[dict]) -> int:
+    """Red crosses at the periods of runs that reached their displacement capacity, just
+    above the T0 axis (axes coordinates in y), with the number of such runs at each period
+    (the curves' means there are over the other records only); returns how many runs."""
+    if not rows:
+        return 0
+    count: dict[float, int] = {}
+    for r in rows:
+        count[float(r["T0"])] = count.get(float(r["T0"]), 0) + 1
+    T = sorted(count)
+    tr = ax.get_xaxis_transform()
+    ax.plot(T, [0.04] * len(T), "x", color="tab:red", ms=7, mew=1.5, ls="none", transform=tr,
+            clip_on=False, label=f"capacity reached ({len(rows)} run{'s' if len(rows) > 1 else ''}"
+            f", number per period; no peaks)")
+    for t in T:
+        ax.text(t, 0.07, str(count[t]), transform=tr, ha="center", va="bottom", fontsize=6,
+                color="tab:red")
+    return len(rows)
+
+
 def _error(a, b):
     return (a - b) / b
 
@@ -166,6 +189,7 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
     """
     # spectra are over T0: a frame's rows (no T0, its description sets its periods) are not
     ok = [r for r in rows if r.get("status") == "success" and r.get("T0") not in (None, "")]
+    cap = [r for r in rows if r.get("status") == "capacity" and r.get("T0") not in (None, "")]
     if len({_h(r["T0"]) for r in ok}) < 2:
         return []
     plt = _pyplot()
@@ -184,6 +208,7 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
     for ax, (key, text) in zip(axes, (_DEFORMATION, _SHEAR)):
         unit = " [m]" if key == "ub_max_m" else " [-]"
         n += _plot_curves(plt, ax, _curves(ok, key, vary), vary, ylabel=text + unit)
+        _mark_capacity(ax, cap)
     if n:
         made.append(_finish(fig, axes, out / "spectra.png", "Peak response spectra"))
     plt.close(fig)
@@ -216,6 +241,9 @@ def make_plots(rows: list[dict], out_dir: str | Path) -> list[Path]:
             n += _plot_curves(plt, ax, curves, vary_c,
                               ylabel=f"error in {text}\n(peak − peak_IV) / peak_IV [-]")
             ax.axhline(0.0, color="k", lw=0.6)
+            _mark_capacity(ax, [r for r in cap if (r["engine"] == "reference" and r["case"]
+                                                   in (*num_cases, "IV"))
+                                or (r["engine"] == "mujoco" and "mujoco" in num_cases)])
         if n:
             made.append(_finish(fig, axes, out / name, title))
         plt.close(fig)

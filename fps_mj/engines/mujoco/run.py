@@ -9,7 +9,7 @@ import time
 import mujoco
 import numpy as np
 
-from fps_mj.core.results import SimulationResult, Status
+from fps_mj.core.results import SimulationResult, Status, capacity_message
 from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import ParameterError, Structure
 
@@ -140,13 +140,19 @@ class Session:
         self.structure, self.motion, self.settings = structure, motion, settings
         self.ub0, self.output_dt, self.dt, self.every = ub0, output_dt, dt, every
 
-        m = self.model = compile_model(structure, settings) if model is None else model
+        if model is None:
+            model = compile_model(structure, settings)
+            if structure.velocity_law:
+                # the stepping kernel writes the pair's friction: a private copy of the cached
+                # model
+                model = copy.copy(model)
+        m = self.model = model
         if data is None:
             data = mujoco.MjData(m)
         else:
             mujoco.mj_resetData(m, data)
         d = self.data = data
-        idx = self.index = ModelIndex(m, structure.rigid)
+        idx = self.index = ModelIndex(m, structure.rigid, structure)
         place_at_rest(m, d, structure, idx, ub0)
         self.nstep = int(math.floor(motion.duration / dt + 1e-9))
         self._body_mass = m.body_mass.copy()
@@ -191,18 +197,40 @@ class Session:
         pre = np.vstack([self.state[None, :], st[:-1]])
         bad_msg = warning_message(self.data)
         finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
-        n_ok = n if finite.all() else int(np.argmin(finite))
+        n_fin = n if finite.all() else int(np.argmin(finite))
+        n_ok = n_fin
+        capacity, idx = self.capacity, self.index
+        # rim "fail": the first step whose end state reaches the capacity ends the run, at the
+        # time located by linear interpolation within that step
+        cap_hit = None
+        if self.structure.rim == "fail":
+            rho = np.hypot(st[:n_ok, 1 + idx.base_q[0]], st[:n_ok, 1 + idx.base_q[1]])
+            over = np.flatnonzero(rho >= capacity)
+            if over.size:
+                j = int(over[0])
+                rho0 = float(np.hypot(*pre[j, 1 + idx.base_q[:2]]))
+                w = (capacity - rho0) / (float(rho[j]) - rho0) if rho[j] > rho0 else 1.0
+                w = min(max(w, 0.0), 1.0)
+                ub_hit = (1 - w) * pre[j, 1 + idx.base_q[:2]] + w * st[j, 1 + idx.base_q[:2]]
+                cap_hit = ((k0 + j + w) * dt, ub_hit)
+                n_ok = j + 1
         acc.add_chunk(pre[:n_ok], sd[:n_ok], ag[:n_ok], st[:n_ok], first_index=k0,
                       every=self.every)
-        if bad_msg or n_ok < n:
+        if bad_msg or n_fin < n and cap_hit is None:
             parts = [bad_msg] if bad_msg else []
-            if n_ok < n:
-                parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * dt:.6g} s")
+            if n_fin < n:
+                parts.append(f"NaN in the state at t = {(k0 + n_fin + 1) * dt:.6g} s")
             self._fail("diverged: " + "; ".join(parts)
                        + f" (timestep {dt!r} s; MuJoCo would have reset the state)")
-        elif acc.ub_h_max > self.capacity:
-            self._fail(f"isolator displacement {acc.ub_h_max:.3f} m exceeds the dish "
-                       f"capacity {self.capacity:.3f} m (plan radius {self.plan!r} m)")
+        elif cap_hit is not None:
+            self._fail(capacity_message(capacity, cap_hit[0], float(np.hypot(*cap_hit[1]))))
+            acc.events.append({"t": cap_hit[0], "kind": "capacity",
+                               "ub_x": float(cap_hit[1][0]), "ub_y": float(cap_hit[1][1])})
+        elif acc.ub_h_max > capacity + settings.slider_radius:
+            # rim "impact": the slider's centre went past the ring's surface (the ring's
+            # contact, a plane, cannot hold it any more)
+            self._fail(f"isolator displacement {acc.ub_h_max:.3f} m: the slider passed "
+                       f"through the restrainer ring at u_cap = {capacity:.3f} m")
         elif acc.max_found >= contact_slots(settings):
             self._fail(f"{acc.max_found} simultaneous slider contacts: the contact sensor "
                        f"reports at most {contact_slots(settings) - 1} reliably")
@@ -250,6 +278,10 @@ class Session:
             mujoco_contacts_per_step_max=acc.max_found,
             mujoco_stick_speed=settings.stick_speed,
         )
+        if structure.velocity_law:
+            # docs/physics.md §8: when the coefficient is set, for reading a run's files
+            params["mujoco_friction_update"] = ("slider_dish pair_friction = mu(v_k, N_k-1) "
+                                                "before each mj_step (one-step lag)")
         return acc.result(status=self.status, message=self.message, params=params,
                           wall_s=wall)
 
@@ -273,9 +305,11 @@ def simulate(structure: Structure, motion, *, ub0: float = 0.0, output_dt: float
     Returns
     -------
     SimulationResult
-        ``status`` FAILED (with the cause in ``message``) on MuJoCo warnings, NaN, a slider
-        leaving the dish or more contacts than the sensor reports; the time histories then stop
-        at the last good sample.
+        ``status`` FAILED (with the cause in ``message``) on MuJoCo warnings, NaN, more
+        contacts than the sensor reports, or (rim ``fail``) the isolator reaching its
+        displacement capacity ``Structure.capacity`` (the message names the time, located by
+        linear interpolation between the two steps that bracket it, and the displacement);
+        the time histories then stop at the last good sample.
     """
     session = Session(structure, motion, ub0=ub0, output_dt=output_dt, settings=settings)
     try:

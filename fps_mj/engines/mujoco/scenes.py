@@ -47,8 +47,10 @@ FACETS_SCENE = "scene_facets.xml"
 #: The structure of the scene: the fidelity set's free-vibration scenario (rigid
 #: superstructure, R = 1 m, mu = 0.03), so that the faceted dish's measured errors on exactly
 #: this case apply (docs/fidelity.md). With the paper's mu = 0.07 a release at 0.2 m loses
-#: 2 mu R = 0.14 m of amplitude per half swing and sticks after the first one.
-SCENE_STRUCTURE = Structure(T0=0.0, mu=0.03, R=1.0)
+#: 2 mu R = 0.14 m of amplitude per half swing and sticks after the first one. Its
+#: displacement capacity, 0.4 m, is twice the release and fits the 0.5 R plan radius of the
+#: faceted dish as measured in the fidelity study (the default 0.65 R would need 0.8 R).
+SCENE_STRUCTURE = Structure(T0=0.0, mu=0.03, R=1.0, capacity=0.4)
 
 #: The engine's faceted dish at its default resolution (facet side 0.04 R, plan radius 0.5 R).
 SCENE_SETTINGS = MujocoSettings(dish="facets")
