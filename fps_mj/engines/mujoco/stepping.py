@@ -153,3 +153,125 @@ class TangentStepper:
             st[done:] = np.nan
         return st, out_sd
 
+
+
+@functools.lru_cache(maxsize=1)
+def multi_tangent_kernel():
+    """The compiled stepping loop of several tangent-plane dishes (numba, calling ``mj_step``).
+
+    The single-dish loop of :func:`tangent_kernel` for ``nd`` dishes: before every step each
+    dish's plane goes to the tangent point of its own slider's pivot, the pivot taken relative
+    to the dish's plan position ``(cx, cy)`` (its body's rest position; the joints are
+    displacements from it), then the step's inertial forces are written and ``mj_step`` runs.
+    A separate function, so that the single-storey path (and its golden numbers) is untouched.
+    """
+    import ctypes
+    import glob
+    import os
+
+    import numba
+
+    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
+                                             "libmujoco*.so*")))[0]
+    step = ctypes.CDLL(lib_path).mj_step
+    step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    step.restype = None
+
+    @numba.njit(nogil=True, cache=True)
+    def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
+            bq, im, cx, cy, zc, radius, out_q, out_v, out_sd):
+        n = xfrc.shape[0]
+        for k in range(n):
+            for i in range(bq.shape[0]):
+                # unit vector from the dish's centre C0 to the pivot, the tangent point at
+                # radius along it (dish.tangent_pose)
+                wx, wy, wz = qpos[bq[i, 0]], qpos[bq[i, 1]], qpos[bq[i, 2]] - zc[i]
+                r = np.sqrt(wx * wx + wy * wy + wz * wz)
+                ux, uy, uz = wx / r, wy / r, wz / r
+                mocap_pos[im[i], 0] = cx[i] + radius[i] * ux
+                mocap_pos[im[i], 1] = cy[i] + radius[i] * uy
+                mocap_pos[im[i], 2] = zc[i] + radius[i] * uz
+                qw, qx, qy = 1.0 - uz, uy, -ux
+                s = np.sqrt(qw * qw + qx * qx + qy * qy)
+                mocap_quat[im[i], 0] = qw / s
+                mocap_quat[im[i], 1] = qx / s
+                mocap_quat[im[i], 2] = qy / s
+                mocap_quat[im[i], 3] = 0.0
+            for b in range(xfrc.shape[1]):
+                for j in range(3):
+                    xfrc_applied[b, j] = xfrc[k, b, j]
+            step(mptr, dptr)
+            out_q[k, :] = qpos
+            out_v[k, :] = qvel
+            out_sd[k, :] = sensordata
+            if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+                return k + 1
+        return n
+
+    return functools.partial(run, step)
+
+
+class MultiTangentStepper:
+    """Steps a model with several tangent-plane dishes in ``d`` itself, moving each plane to
+    its slider before every step; the interface of :class:`TangentStepper`.
+
+    Parameters
+    ----------
+    m, d : mujoco.MjModel, mujoco.MjData
+    base_q : (nd x 3) int array
+        qpos addresses of each slider's x, y, z slide joints (displacements from its body's
+        rest position).
+    mocap : (nd,) int array
+        Mocap index of each dish.
+    centre : (nd x 2) array
+        Plan position (x, y) of each dish's lowest point [m].
+    zc, radius : (nd,) arrays
+        Height of each dish's centre of curvature relative to its slider's rest position, and
+        its surface radius [m].
+    """
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, base_q, mocap, centre, zc,
+                 radius):
+        if m.nu or m.na or mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS) != (
+                1 + m.nq + m.nv):
+            raise RuntimeError("the tangent-plane stepper expects a model without actuators")
+        self.m, self.d = m, d
+        self.bq = np.ascontiguousarray(base_q, dtype=np.int64)
+        self.im = np.ascontiguousarray(mocap, dtype=np.int64)
+        c = np.asarray(centre, dtype=float)
+        self.cx, self.cy = np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1])
+        self.zc = np.ascontiguousarray(zc, dtype=float)
+        self.radius = np.ascontiguousarray(radius, dtype=float)
+        self.run = multi_tangent_kernel()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def place(self) -> None:
+        """Move every dish to its slider now (as the kernel does before a step)."""
+        d = self.d
+        for i in range(self.bq.shape[0]):
+            pos, quat = mujoco_dish.tangent_pose(d.qpos[self.bq[i]], radius=self.radius[i],
+                                                 zc=self.zc[i])
+            d.mocap_pos[self.im[i]] = pos + np.array([self.cx[i], self.cy[i], 0.0])
+            d.mocap_quat[self.im[i]] = quat
+
+    def steps(self, state0: np.ndarray, xfrc: np.ndarray):
+        """As :meth:`RolloutStepper.steps`; ``state0`` must be ``d``'s current state."""
+        m, d = self.m, self.d
+        n = xfrc.shape[0]
+        out_q = np.full((n, m.nq), np.nan)
+        out_v = np.full((n, m.nv), np.nan)
+        out_sd = np.full((n, m.nsensordata), np.nan)
+        t0 = d.time
+        done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
+                        d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc), self.bq,
+                        self.im, self.cx, self.cy, self.zc, self.radius, out_q, out_v, out_sd)
+        t = t0 + m.opt.timestep * np.arange(1, n + 1)
+        st = np.column_stack([t, out_q, out_v])
+        if done < n:
+            st[done:] = np.nan
+        return st, out_sd

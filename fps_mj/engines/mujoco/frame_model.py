@@ -1,0 +1,420 @@
+"""The MuJoCo model of a planar frame on several FPS bearings (``mjcf/fps_frame_4storey/``).
+
+A :class:`fps_mj.core.frame.FrameStructure` (the paper's four-storey, two-bay frame on three
+bearings, Almazán, de la Llera & Inaudi 1998, Fig. 2b) becomes an MjSpec model in three steps.
+
+**Mass: lumped, rotations condensed.** MuJoCo's mass lives in bodies, so its mass matrix is the
+frame's *lumped* one (``FrameModel(structure, mass="lumped")``: half of each element's mass at
+each end, the same in x and z, no rotary inertia). The nodes' rotations then carry no mass and
+follow the translations statically; they are condensed out exactly
+(``theta = X q``, ``X = -K_tt^-1 K_tq``), which leaves the DOFs with mass
+``q = (u of each floor and of each bearing node, v of every node)`` and the condensed stiffness
+``K_c = K_qq + K_qt X`` [N/m]. The model compared with MuJoCo is therefore the reference
+solver's lumped-mass model (``FrameSettings(mass="lumped")``), exactly, not an approximation of
+it; what consistent mass changes is reported separately (the folder's README).
+
+**Bodies and joints** (z up, world frame, every joint coordinate a displacement from the
+undeformed geometry relative to the ground):
+
+- a floor body ``floor_<F>`` per rigid floor, slide joint ``<F>_x`` (axially rigid beams: one
+  horizontal DOF a floor); under it, one body ``node_<n>`` per node of the floor, slide joint
+  ``<n>_z``, with the node's lumped mass (its x mass sums into the floor joint's inertia, its
+  z mass is its own: the lumped M exactly);
+- a bearing body ``bearing_<b>`` per bearing node at ``(x_b, 0, 0)``, slide joints
+  ``bearing_<b>_x/_y/_z`` as the single-storey model's base, carrying the sphere slider
+  ``slider_<b>`` with the node's lumped mass. The pivot moves on the sphere of radius R about
+  ``C0_b = (x_b, 0, R)``. Nothing drives y (the frame is planar, y input is ignored); the y
+  joint is there so that the contact row sees the body's full translational mass, as in the
+  single-storey model (``body_invweight0`` averages the three directions: with y blocked,
+  MuJoCo's regularisation would take 2/3 of the mass and the k_v mapping would be off).
+
+**Stiffness and damping: one fixed tendon per Craig-Bampton coordinate.** The condensed frame
+is split, as the reference solver does, into the bearing nodes' (u, v) (the interface, b) and
+the modes on held bearings (f): ``x_f = Psi x_b + Phi eta``, ``Psi = -K_ff^-1 K_fb``, Phi
+M-orthonormal modes with circular frequencies omega_k. Then exactly
+
+    K_c = sum_k omega_k^2 g_k g_k^T + sum_j lambda_j e_j e_j^T,
+    C   = sum_k 2 xi omega_k g_k g_k^T,
+
+with ``eta_k = g_k . q`` (``g_k = M (0 on b; ... )``: ``g_k,f = M_ff phi_k``,
+``g_k,b = -Psi^T M_ff phi_k``) and ``(lambda_j, e_j)`` the non-zero eigenpairs of the
+interface's condensed stiffness ``K_bb + K_bf Psi`` (its three zero eigenvalues are the rigid
+motions in the plane). A fixed tendon of length ``L = g . q`` with stiffness k and damping c
+exerts ``-(k L + c L') g`` on the joints: one tendon per mode (stiffness omega_k^2, damping
+2 xi omega_k) and one per interface eigenvector (stiffness lambda_j, no damping) reproduce K_c
+and the reference's constant modal damping on held bearings (none on the rigid-body motion)
+exactly; each tendon's coefficients are scaled to a largest of 1 (its length in metres, the
+stiffness rescaled). Joint springs could not: K_c is dense. Nothing is cut, so the
+representation costs no accuracy; what it costs is time: MuJoCo applies passive forces
+explicitly, so the step must resolve the stiffest mode (:func:`stable_timestep`).
+
+**Dishes and contact**, per bearing as in the single-storey model (:mod:`.model`): the exact
+sphere as its tangent plane ``dish_<b>`` on a mocap body moved before every step, one explicit
+pair ``slider_dish_<b>`` (the only way these geoms collide: contype = conaffinity = 0) with its
+friction reference ``solreffriction = (0, -b_f)``, and ``solref = (-(1-d) k_v / m,
+-(1-d) c_v / m)`` at constant impedance d, m the contact row's effective mass. With the bearing
+body on three slide joints and nothing hanging from it, ``J M^-1 J^T = 1 / m_b``: m is the
+bearing node's lumped mass (:func:`frame_contact_mass`; measured from ``efc_R`` in
+``tests/test_mujoco_frame.py``). c_v is the reference's: ``2 zeta sqrt(k_v W_b / g)``, W_b
+the bearing's static load.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from fps_mj.core.frame import FrameModel, FrameStructure, G
+
+from .settings import MujocoSettings
+
+#: Largest ``timestep * omega_max`` :func:`stable_timestep` allows: semi-implicit Euler is
+#: stable below 2 on an undamped oscillator; 1 leaves a factor 2 (measured in the README).
+H_OMEGA = 1.0
+
+
+#: Mass of a floor body itself [kg] (its nodes carry the floor's mass).
+FLOOR_BODY_MASS = 1.0e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class Tendon:
+    """A fixed tendon ``L = sum coef_j q_j`` [m] with stiffness [N/m] and damping [N s/m]."""
+
+    name: str
+    coef: np.ndarray  # over the DOFs with mass (FrameDofs order)
+    stiffness: float
+    damping: float
+
+
+@dataclasses.dataclass(frozen=True)
+class FrameDofs:
+    """The lumped frame on its DOFs with mass, and its tendon representation.
+
+    Attributes
+    ----------
+    structure : FrameStructure
+    frame : FrameModel
+        The lumped-mass frame model (all DOFs).
+    dofs : (nq,) int array
+        Indices in ``frame``'s DOFs of the DOFs with mass (floor and bearing u, node v).
+    joints : tuple of str
+        The MuJoCo joint of each (``<F>_x``, ``bearing_<b>_x``, ``<n>_z``, ``bearing_<b>_z``).
+    Tc : (ndof x nq) array
+        All DOFs from those with mass (identity on them, static condensation on rotations).
+    Kc : (nq x nq) array
+        Condensed stiffness [N/m].
+    Cc : (nq x nq) array
+        Damping of the reference (modal on held bearings) [N s/m].
+    mass : (nq,) array
+        Lumped mass of each DOF [kg].
+    tendons : tuple of Tendon
+    static_q : (nq,) array
+        Static gravity state [m] (the frame's gravity analysis).
+    W : (nb,) array
+        Each bearing's static load [N].
+    omega_max : float
+        Highest circular frequency of the frame on its gap springs [rad/s], bearings free
+        horizontally (what bounds the explicit step).
+    """
+
+    structure: FrameStructure
+    frame: FrameModel
+    dofs: np.ndarray
+    joints: tuple
+    Tc: np.ndarray
+    Kc: np.ndarray
+    Cc: np.ndarray
+    mass: np.ndarray
+    tendons: tuple
+    static_q: np.ndarray
+    W: np.ndarray
+    omega_max: float
+
+
+def bearing_node_mass(dofs: FrameDofs) -> np.ndarray:
+    """Lumped mass of each bearing node [kg] (its slider body's mass)."""
+    fm = dofs.frame
+    return np.array([fm.M[iu, iu] for iu, _ in fm.bearing_dofs])
+
+
+def frame_contact_mass(dofs: FrameDofs) -> np.ndarray:
+    """Effective mass of each slider's normal contact row, ``1 / (J M^-1 J^T)`` [kg]: the
+    bearing body hangs from the world on three slide joints and carries nothing, so it is the
+    bearing node's lumped mass."""
+    return bearing_node_mass(dofs)
+
+
+@functools.lru_cache(maxsize=16)
+def frame_dofs(structure: FrameStructure) -> FrameDofs:
+    """Condense the lumped frame and build its tendons (module docstring). Cached."""
+    fm = FrameModel(structure, mass="lumped")
+    M, K = fm.M, fm.K
+    ndof = fm.ndof
+    has_mass = np.diag(M) > 0
+    if not np.allclose(M, np.diag(np.diag(M))):
+        raise AssertionError("the lumped mass matrix must be diagonal")
+    # DOFs with mass, in MuJoCo joint order: floors' u, bearings' u, nodes' v (bearings' v
+    # with their body)
+    order, names = [], []
+    for F, d in sorted(fm.floor_dof.items(), key=lambda kv: kv[1]):
+        order.append(d)
+        names.append(f"{F}_x")
+    bnodes = {b.node: b for b in structure.bearings}
+    for b in structure.bearings:
+        order.append(fm.dof[(b.node, "u")])
+        names.append(f"bearing_{b.name}_x")
+    for nd in structure.nodes:
+        if nd.name not in bnodes and not nd.floor:
+            raise ValueError(f"node {nd.name!r}: the MuJoCo frame model needs every node on a "
+                             f"rigid floor or on a bearing")
+        d = fm.dof[(nd.name, "v")]
+        order.append(d)
+        names.append(f"bearing_{bnodes[nd.name].name}_z" if nd.name in bnodes
+                     else f"{nd.name}_z")
+    q = np.array(order, dtype=np.int64)
+    if not np.all(has_mass[q]) or has_mass.sum() != len(q):
+        raise ValueError("the MuJoCo frame model needs mass on every translation and none on "
+                         "the rotations (lumped mass, no rotary inertia)")
+    t = np.array([i for i in range(ndof) if i not in set(q.tolist())], dtype=np.int64)
+    Tc = np.zeros((ndof, len(q)))
+    Tc[q, np.arange(len(q))] = 1.0
+    if len(t):
+        Tc[t] = -np.linalg.solve(K[np.ix_(t, t)], K[np.ix_(t, q)])
+    Kc = Tc.T @ K @ Tc
+    Kc = 0.5 * (Kc + Kc.T)
+    mass = np.diag(M)[q].copy()
+    # interface: the bearing nodes' u and v, positions in q
+    pos = {int(d): k for k, d in enumerate(q)}
+    b = np.array([pos[int(d)] for pair in fm.bearing_dofs for d in pair], dtype=np.int64)
+    f = np.array([k for k in range(len(q)) if k not in set(b.tolist())], dtype=np.int64)
+    Kff, Mff = Kc[np.ix_(f, f)], np.diag(mass[f])
+    Psi = -np.linalg.solve(Kff, Kc[np.ix_(f, b)])
+    sq = np.sqrt(mass[f])
+    w2, Y = np.linalg.eigh(Kff / np.outer(sq, sq))
+    Phi = Y / sq[:, None]  # M-orthonormal
+    omega = np.sqrt(w2)
+    G_ = np.zeros((len(q), len(omega)))
+    G_[f] = Mff @ Phi
+    G_[b] = -Psi.T @ Mff @ Phi
+    tendons = []
+    xi = structure.xi
+    for k in range(len(omega)):
+        g = G_[:, k]
+        s = np.abs(g).max()
+        tendons.append(Tendon(f"mode_{k + 1}", g / s, float(omega[k] ** 2 * s * s),
+                              float(2 * xi * omega[k] * s * s)))
+    Kbb = Kc[np.ix_(b, b)] + Kc[np.ix_(b, f)] @ Psi
+    lam, E = np.linalg.eigh(0.5 * (Kbb + Kbb.T))
+    keep = lam > 1e-9 * lam.max()
+    for j, k in enumerate(np.flatnonzero(keep)):
+        e = np.zeros(len(q))
+        e[b] = E[:, k]
+        s = np.abs(e).max()
+        tendons.append(Tendon(f"interface_{j + 1}", e / s, float(lam[k] * s * s), 0.0))
+    Cc = sum(t_.damping * np.outer(t_.coef, t_.coef) for t_ in tendons)
+    static = fm.gravity()
+    # highest frequency on the gap springs, bearings free horizontally (their u carry no
+    # stiffness but that of the frame)
+    Kg = Kc.copy()
+    for i, br in enumerate(structure.bearings):
+        Kg[b[2 * i + 1], b[2 * i + 1]] += br.kv
+    w2g = np.linalg.eigvalsh(Kg / np.sqrt(np.outer(mass, mass)))
+    return FrameDofs(structure=structure, frame=fm, dofs=q, joints=tuple(names), Tc=Tc, Kc=Kc,
+                     Cc=Cc, mass=mass, tendons=tuple(tendons), static_q=static.x[q].copy(),
+                     W=static.N.copy(), omega_max=float(math.sqrt(max(w2g.max(), 0.0))))
+
+
+def stable_timestep(structure: FrameStructure, *, cap: float = 5.0e-4) -> float:
+    """The default step [s]: ``H_OMEGA / omega_max`` rounded down to 1, 2, 2.5 or 5 x 10^k,
+    at most ``cap`` (the single-storey default)."""
+    h = min(cap, H_OMEGA / frame_dofs(structure).omega_max)
+    e = math.floor(math.log10(h))
+    for m in (5.0, 2.5, 2.0, 1.0):
+        if m * 10**e <= h * (1 + 1e-12):
+            return m * 10**e
+    return 10**e
+
+
+def frame_settings(structure: FrameStructure, settings: MujocoSettings | None = None
+                   ) -> MujocoSettings:
+    """``settings`` (default: :class:`MujocoSettings` with :func:`stable_timestep`)."""
+    if settings is None:
+        return MujocoSettings(timestep=stable_timestep(structure))
+    return settings
+
+
+def frame_contact_parameters(structure: FrameStructure, settings: MujocoSettings) -> list:
+    """Per bearing: ``solref``, ``solimp``, ``kv``, ``cv``, ``m_eff``, ``b_f``
+    (:func:`fps_mj.engines.mujoco.settings.contact_parameters`'s mapping with each bearing's
+    k_v, c_v and contact mass)."""
+    dofs = frame_dofs(structure)
+    m = frame_contact_mass(dofs)
+    d = settings.impedance
+    out = []
+    for i, b in enumerate(structure.bearings):
+        kv, cv = b.kv, b.cv(dofs.W[i] / G)
+        k_s = (1 - d) * kv / m[i]
+        b_s = (1 - d) * cv / m[i]
+        n_f = settings.friction_relaxation_steps
+        b_f = d / (n_f * settings.timestep) if n_f is not None else math.nan
+        out.append({"solref": (-k_s, -b_s) if settings.solref is None
+                    else tuple(settings.solref),
+                    "solimp": (d, d, 1.0e-3, 0.5, 2.0) if settings.solimp is None
+                    else tuple(settings.solimp),
+                    "kv": kv, "cv": cv, "m_eff": float(m[i]), "k_s": k_s, "b_s": b_s,
+                    "b_f": b_f})
+    return out
+
+
+def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None = None):
+    """The MJCF model of ``structure`` on its bearings, as an :class:`mujoco.MjSpec`
+    (module docstring). ``settings.dish`` must be ``"tangent"`` and ``slider`` ``"sphere"``."""
+    import mujoco
+
+    from . import dish as mujoco_dish
+    from .model import _INTEGRATORS, _SOLVERS
+
+    settings = frame_settings(structure, settings)
+    if settings.dish != "tangent" or settings.slider != "sphere":
+        raise ValueError("the frame model has the tangent-plane dish and sphere sliders only")
+    dofs = frame_dofs(structure)
+    fm = dofs.frame
+    rs = settings.slider_radius
+    cps = frame_contact_parameters(structure, settings)
+
+    spec = mujoco.MjSpec()
+    spec.modelname = f"fps_frame_{structure.name}"
+    opt = spec.option
+    opt.timestep = settings.timestep
+    opt.gravity = [0.0, 0.0, -G]
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.integrator = _INTEGRATORS[settings.integrator]
+    opt.solver = _SOLVERS[settings.solver]
+    opt.impratio = settings.impratio
+    opt.noslip_iterations = settings.noslip_iterations
+    opt.iterations = settings.iterations
+    opt.tolerance = settings.tolerance
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    xs = [n.x for n in structure.nodes]
+    zs = [n.z for n in structure.nodes]
+    spec.stat.extent = max(max(xs) - min(xs), max(zs) - min(zs))
+    spec.stat.center = [0.5 * (max(xs) + min(xs)), 0.0, 0.5 * max(zs)]
+
+    for name, rgba in (("dish", [0.62, 0.64, 0.68, 1.0]), ("slider", [0.80, 0.45, 0.20, 1.0])):
+        cls = spec.add_default(name, spec.default)
+        cls.geom.condim = 3
+        cls.geom.contype = 0  # collide through their explicit pairs only
+        cls.geom.conaffinity = 0
+        cls.geom.rgba = rgba
+    visual = spec.add_default("visual", spec.default)
+    visual.geom.contype = 0
+    visual.geom.conaffinity = 0
+    visual.geom.group = 1
+    slider_cls = spec.find_default("slider")
+
+    mass_of = dict(zip(dofs.joints, dofs.mass))
+    # floors
+    floors = sorted(fm.floor_dof.items(), key=lambda kv: kv[1])
+    for F, _ in floors:
+        nodes = [n for n in structure.nodes if n.floor == F]
+        zf = float(np.mean([n.z for n in nodes]))
+        body = spec.worldbody.add_body(name=f"floor_{F}", pos=[0.0, 0.0, zf])
+        body.add_joint(name=f"{F}_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+        # the floor's x mass is its nodes' (children); MuJoCo wants a moving body to have
+        # some mass of its own: 1 mg, 5e-12 of the floor's
+        body.explicitinertial = True
+        body.mass = FLOOR_BODY_MASS
+        body.inertia = [FLOOR_BODY_MASS] * 3
+        x0, x1 = min(n.x for n in nodes), max(n.x for n in nodes)
+        slab = body.add_geom(default=visual, name=f"slab_{F}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                             size=[0.5 * (x1 - x0) + 0.3, 0.3, 0.05],
+                             pos=[0.5 * (x0 + x1), 0.0, 0.0], rgba=[0.3, 0.5, 0.8, 0.5])
+        slab.mass = 0.0
+        for n in nodes:
+            nb_ = body.add_body(name=f"node_{n.name}", pos=[n.x, 0.0, n.z - zf])
+            nb_.add_joint(name=f"{n.name}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+            g = nb_.add_geom(default=visual, name=f"mass_{n.name}",
+                             type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.15, 0, 0],
+                             rgba=[0.3, 0.5, 0.8, 1.0])
+            g.mass = float(mass_of[f"{n.name}_z"])
+    # bearings: body, slider, dish, pair, sensor
+    for i, b in enumerate(structure.bearings):
+        n = structure.node(b.node)
+        if n.z != 0.0:
+            raise ValueError(f"bearing {b.name!r}: its node must sit at z = 0 (the dish's "
+                             f"lowest point), got z = {n.z!r}")
+        body = spec.worldbody.add_body(name=f"bearing_{b.name}", pos=[n.x, 0.0, n.z])
+        for ax, a in (((1, 0, 0), "x"), ((0, 1, 0), "y"), ((0, 0, 1), "z")):
+            body.add_joint(name=f"bearing_{b.name}_{a}", type=mujoco.mjtJoint.mjJNT_SLIDE,
+                           axis=list(ax))
+        g = body.add_geom(default=slider_cls, name=f"slider_{b.name}",
+                          type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[rs, 0, 0])
+        g.mass = float(mass_of[f"bearing_{b.name}_z"])
+        Rd = b.R + rs
+        plan = settings.plan_radius if settings.plan_radius is not None else 0.8 * b.R
+        facet = settings.facet_size if settings.facet_size is not None else 0.04 * b.R
+        dname = f"dish_{b.name}"
+        mujoco_dish.add_tangent_dish(spec, radius=Rd, zc=b.R, plan_radius=plan,
+                                     facet_size=facet, default_class="dish", name=dname)
+        dbody = spec.body(dname)
+        dbody.pos = [dbody.pos[0] + n.x, 0.0, dbody.pos[2] + n.z]
+        vis = spec.geom(dname + "_visual")
+        vis.pos = [n.x, 0.0, n.z]
+        cp = cps[i]
+        pair = spec.add_pair()
+        pair.name = f"slider_dish_{b.name}"
+        pair.geomname1 = dname
+        pair.geomname2 = f"slider_{b.name}"
+        pair.condim = 3
+        pair.friction = [b.mu, b.mu, 0.0, 0.0, 0.0]
+        pair.solref = list(cp["solref"])
+        pair.solimp = list(cp["solimp"])
+        if settings.friction_relaxation_steps is not None:
+            pair.solreffriction = [0.0, -cp["b_f"]]
+        s = spec.add_sensor()
+        s.name = f"slider_contact_{b.name}"
+        s.type = mujoco.mjtSensor.mjSENS_CONTACT
+        s.objtype = mujoco.mjtObj.mjOBJ_GEOM
+        s.objname = f"slider_{b.name}"
+        # fields found(1) force(2) dist(8) normal(32) tangent(64); the nearest 4 contacts
+        s.intprm = [1 | 2 | 8 | 32 | 64, 1, 4]
+    # the frame's stiffness and damping
+    for t in dofs.tendons:
+        ten = spec.add_tendon(name=t.name)
+        ten.stiffness = [t.stiffness, 0.0, 0.0]
+        ten.damping = [t.damping, 0.0, 0.0]
+        ten.springlength = [0.0, 0.0]
+        for jn, c in zip(dofs.joints, t.coef):
+            if c != 0.0:
+                ten.wrap_joint(jn, float(c))
+    return spec
+
+
+def compile_frame(structure: FrameStructure, settings: MujocoSettings | None = None):
+    """The compiled model (:func:`build_frame_spec`)."""
+    return build_frame_spec(structure, settings).compile()
+
+
+def write_frame_mjcf(folder, structure: FrameStructure | None = None,
+                     settings: MujocoSettings | None = None) -> None:
+    """Write ``<structure name>.xml`` (default: frame4-fb and frame4-nofb, both) and a
+    ``scene.xml`` (Menagerie style, including frame4-fb's model) into ``folder``."""
+    from pathlib import Path
+
+    from fps_mj.core.frame import load_frame
+    from fps_mj.core.results import atomic_write_text
+
+    from .model import scene_xml
+
+    folder = Path(folder)
+    structures = [structure] if structure is not None else [load_frame("frame4-fb"),
+                                                            load_frame("frame4-nofb")]
+    for s in structures:
+        atomic_write_text(folder / f"{s.name}.xml", build_frame_spec(s, settings).to_xml())
+    xml = scene_xml(f"{structures[0].name}.xml", name=f"{structures[0].name} scene")
+    atomic_write_text(folder / "scene.xml", xml)

@@ -1,0 +1,477 @@
+"""The run loop of the MuJoCo frame model: :func:`simulate_frame`.
+
+It returns the reference solver's :class:`reference_solver.frame.FrameResult` (both engines'
+frame outputs share one schema; ``reference_solver`` sits in the engines' layer). The model is
+:mod:`.frame_model`'s; every step the multi-dish kernel
+(:class:`~fps_mj.engines.mujoco.stepping.MultiTangentStepper`) moves each dish's tangent plane
+to its slider, writes the inertial forces ``-m a_g(t)`` of every body (x and z; the frame is
+planar, y input is ignored with a warning) and calls ``mj_step``.
+
+Per step (the state before it and the sensors computed there), per bearing b:
+
+- ``ub_x, ub_z``: the slider pivot's displacement from its dish's lowest point [m] (z includes
+  the dish's rise and the contact's penetration, as in the reference);
+- ``N``: the normal contact force [N] (sum of the slider's contacts, from its contact sensor);
+- ``f = -F_x``: the horizontal isolator force, F the contact force on the slider [N];
+  ``f_mu``: its friction part along the dish's tangent in the x-z plane [N];
+- ``phase``: flight when N = 0, stick when the slip speed (the slider's velocity in the
+  tangent plane of its pivot sphere) is below ``settings.stick_speed``, else slip;
+- events: stick/slip/liftoff/impact at each phase change, located by linear interpolation
+  between the two steps that bracket it (slip speed crossing ``stick_speed``; the penetration
+  ``|q - C0| - R`` crossing 0, or N where it does not change sign), as the single-storey
+  engine does.
+
+Floors: displacement relative to the ground (the floor joint) and absolute acceleration
+(``(v_{k+1} - v_k)/h + a_g``: the acceleration of the semi-implicit Euler step). Columns on
+the bearings: base shear from the element's elastic end force ``K_e u_e`` (the rotations from
+the static condensation, exact for the lumped model) and drift. Peaks at every step.
+
+A MuJoCo warning, a NaN, or a slider beyond its dish's capacity fails the run (status FAILED,
+message), never silently.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from fps_mj.core.frame import FrameStructure, G
+from fps_mj.core.results import PEAK_KEYS, Phase, SimulationResult, Status
+from fps_mj.core.structure import ParameterError
+from reference_solver.frame import EVENT_NAMES, FrameResult
+
+from . import frame_model as fmod
+from .observe import contact_arrays, contact_sensor_layout
+from .settings import RIM_MARGIN, MujocoSettings
+from .stepping import MultiTangentStepper, warning_message
+
+
+@functools.lru_cache(maxsize=8)
+def compiled_frame(structure: FrameStructure, settings: MujocoSettings) -> mujoco.MjModel:
+    """Compiled model of ``structure`` with ``settings`` (cached; treat as read-only)."""
+    return fmod.compile_frame(structure, settings)
+
+
+class FrameIndex:
+    """Addresses of the frame model by name."""
+
+    def __init__(self, m: mujoco.MjModel, structure: FrameStructure):
+        dofs = fmod.frame_dofs(structure)
+        self.q = np.array([m.joint(j).qposadr[0] for j in dofs.joints], dtype=np.int64)
+        self.v = np.array([m.joint(j).dofadr[0] for j in dofs.joints], dtype=np.int64)
+        names = [b.name for b in structure.bearings]
+        self.bq = np.array([[m.joint(f"bearing_{b}_{a}").qposadr[0] for a in "xyz"]
+                            for b in names], dtype=np.int64)
+        self.bv = np.array([[m.joint(f"bearing_{b}_{a}").dofadr[0] for a in "xyz"]
+                            for b in names], dtype=np.int64)
+        self.mocap = np.array([m.body_mocapid[m.body(f"dish_{b}").id] for b in names],
+                              dtype=np.int64)
+        self.centre = np.array([[structure.node(b.node).x, 0.0] for b in structure.bearings])
+        self.zc = np.array([b.R for b in structure.bearings])
+        self.R = self.zc.copy()
+        self.radius = np.array([float(m.numeric(f"dish_{b}_sphere").data[1]) for b in names])
+        self.sensors = [contact_sensor_layout(m, f"slider_contact_{b}") for b in names]
+        floors = sorted(dofs.frame.floor_dof.items(), key=lambda kv: kv[1])
+        self.floor_names = tuple(F for F, _ in floors)
+        self.fq = np.array([m.joint(f"{F}_x").qposadr[0] for F in self.floor_names],
+                           dtype=np.int64)
+        self.fv = np.array([m.joint(f"{F}_x").dofadr[0] for F in self.floor_names],
+                           dtype=np.int64)
+
+
+def column_rows(dofs: fmod.FrameDofs):
+    """Rows mapping the DOFs with mass to each bearing column's base shear [N/m] and drift
+    [1/m], and the columns' dead loads [N] (the definitions of the reference solver's
+    ``_column_rows``, through the static condensation ``Tc``)."""
+    fm = dofs.frame
+    static = fm.gravity()
+    bnodes = {b.node for b in fm.structure.bearings}
+    names, rows, dead, drift = [], [], [], []
+    for el, kl, _ml, Te, idx in fm.element_matrices():
+        if el.kind != "column":
+            continue
+        end = 0 if el.i in bnodes else (3 if el.j in bnodes else -1)
+        if end < 0:
+            continue
+        kg = Te.T @ kl @ Te
+        row = np.zeros(fm.ndof)
+        for p, i in enumerate(idx):
+            if i >= 0:
+                row[i] += kg[end, p]
+        names.append(el.name)
+        rows.append(row @ dofs.Tc)
+        dead.append(abs(static.member_forces[el.name][end]))
+        a, b = fm.structure.node(el.i), fm.structure.node(el.j)
+        sign = 1.0 if end == 0 else -1.0
+        L = math.hypot(b.x - a.x, b.z - a.z)
+        drift.append(sign * (dofs.Tc[idx[3]] - dofs.Tc[idx[0]]) / L)
+    nq = dofs.Tc.shape[1]
+    return (tuple(names), np.array(rows).reshape(-1, nq), np.array(dead),
+            np.array(drift).reshape(-1, nq))
+
+
+def initial_state(m, d, structure: FrameStructure, idx: FrameIndex, stepper, ub0: float):
+    """The static gravity state (the frame's gravity analysis, lumped mass: each bearing
+    pressed in by N_b / k_v), shifted rigidly by ``(ub0, R - sqrt(R^2 - ub0^2))`` as the
+    reference does; at rest."""
+    dofs = fmod.frame_dofs(structure)
+    q = dofs.static_q.copy()
+    R = structure.bearings[0].R
+    is_u = np.array([j.endswith("_x") for j in dofs.joints])
+    q[is_u] += ub0
+    q[~is_u] += R - math.sqrt(R * R - ub0 * ub0)
+    mujoco.mj_resetData(m, d)
+    d.qpos[idx.q] = q
+    d.qvel[:] = 0.0
+    stepper.place()
+    mujoco.mj_forward(m, d)
+
+
+def _quantities(st, sd, post, ag, idx: FrameIndex, m, settings, scol, sdrift):
+    """Per-row (state) quantities; ``post`` the state after each step (for accelerations)."""
+    nq = m.nq
+    Q = st[:, 1:1 + nq]
+    V = st[:, 1 + nq:]
+    qm = Q[:, idx.q]
+    nb = idx.bq.shape[0]
+    n = st.shape[0]
+    ub = Q[:, idx.bq]  # (n, nb, 3)
+    vb = V[:, idx.bv]
+    N = np.zeros((n, nb))
+    F = np.zeros((n, nb, 3))
+    Ft = np.zeros((n, nb, 3))
+    Fnx = np.zeros((n, nb))
+    nfound = np.zeros((n, nb), dtype=np.int64)
+    for i, (rows, slot, fields) in enumerate(idx.sensors):
+        fc, _dist, nrm, t1 = contact_arrays(sd[:, rows], slot, fields)
+        t2 = np.cross(nrm, t1)
+        Ni = fc[:, :, 0]
+        # the contact-frame force is the slider's (geom1 of the sensor) on the dish, normal
+        # from the slider into the dish: the force on the slider is minus it (as observe.py)
+        Fn = -(Ni[..., None] * nrm).sum(axis=1)
+        Fti = -(fc[:, :, 1:2] * t1 + fc[:, :, 2:3] * t2).sum(axis=1)
+        N[:, i] = Ni.sum(axis=1)
+        F[:, i] = Fn + Fti
+        Ft[:, i] = Fti
+        Fnx[:, i] = Fn[:, 0]
+        nfound[:, i] = (Ni != 0).sum(axis=1)
+    c0 = np.zeros((nb, 3))
+    c0[:, 2] = idx.zc
+    rvec = ub - c0[None]
+    rn = np.linalg.norm(rvec, axis=2)
+    rhat = rvec / rn[..., None]  # from C0 to the pivot
+    pen = rn - idx.R[None]  # > 0: pivot beyond its sphere (pressed in)
+    v_t = vb - (vb * rhat).sum(axis=2, keepdims=True) * rhat
+    speed = np.linalg.norm(v_t, axis=2)
+    tan = np.stack([-rhat[..., 2], np.zeros_like(rn), rhat[..., 0]], axis=2)  # +x at bottom
+    phase = np.where(N <= 0, int(Phase.FLIGHT),
+                     np.where(speed < settings.stick_speed, int(Phase.STICK), int(Phase.SLIP)))
+    Vc = qm @ scol.T
+    drift = qm @ sdrift.T
+    out = dict(t=st[:, 0], ub=ub, vb=vb, N=N, f=-F[:, :, 0], f_mu=(Ft * tan).sum(axis=2),
+               fp=-Fnx, fy=F[:, :, 1], phase=phase, speed=speed, pen=pen, Vc=Vc, drift=drift,
+               floor_u=Q[:, idx.fq], nfound=nfound)
+    if post is not None:
+        acc = (post[:, 1 + nq:] - V) / m.opt.timestep
+        out["floor_acc"] = acc[:, idx.fv] + ag[:, 0:1]
+    return out
+
+
+class _Accumulator:
+    def __init__(self, nb, ncol, dt, stick_speed, names):
+        self.dt, self.stick, self.names = dt, stick_speed, names
+        self.samples = []
+        self.ub = np.zeros(nb)
+        self.Nmax = np.full(nb, -np.inf)
+        self.Nmin = np.full(nb, np.inf)
+        self.fmax = np.zeros(nb)
+        self.uplift = np.zeros(nb)
+        self.uplift_any = 0.0
+        self.V = 0.0
+        self.Vc = np.zeros(ncol)
+        self.drift = 0.0
+        self.fy = 0.0
+        self.events = []
+        self.prev = None
+        self.max_found = 0
+
+    def add(self, q, sel, events=True):
+        if sel.size:
+            self.samples.append({k: q[k][sel] for k in
+                                 ("t", "ub", "vb", "N", "f", "f_mu", "fp", "phase", "Vc", "drift",
+                                  "floor_u", "floor_acc") if k in q})
+        self.ub = np.maximum(self.ub, np.abs(q["ub"][:, :, 0]).max(axis=0))
+        self.Nmax = np.maximum(self.Nmax, q["N"].max(axis=0))
+        self.Nmin = np.minimum(self.Nmin, q["N"].min(axis=0))
+        self.fmax = np.maximum(self.fmax, np.abs(q["f"]).max(axis=0))
+        fl = q["N"] <= 0
+        self.uplift += fl.sum(axis=0) * self.dt
+        self.uplift_any += fl.any(axis=1).sum() * self.dt
+        self.V = max(self.V, float(np.abs(q["Vc"].sum(axis=1)).max()))
+        self.Vc = np.maximum(self.Vc, np.abs(q["Vc"]).max(axis=0))
+        self.fy = max(self.fy, float(np.abs(q["fy"]).max()))
+        self.max_found = max(self.max_found, int(q["nfound"].max()))
+        if events:
+            self._events(q)
+
+    def _events(self, q):
+        cur = dict(t=q["t"], phase=q["phase"], speed=q["speed"], N=q["N"], pen=q["pen"],
+                   ubx=q["ub"][:, :, 0])
+        if self.prev is not None:
+            cur = {k: np.concatenate([self.prev[k], v]) for k, v in cur.items()}
+        self.prev = {k: v[-1:] for k, v in cur.items()}
+        ph = cur["phase"]
+        for i, b in zip(*np.nonzero(ph[1:] != ph[:-1])):
+            a, c = int(ph[i, b]), int(ph[i + 1, b])
+            if c == Phase.FLIGHT:
+                kind = "liftoff"
+            elif a == Phase.FLIGHT:
+                kind = "impact"
+            else:
+                kind = "slip" if c == Phase.SLIP else "stick"
+            if kind in ("slip", "stick"):
+                y0, y1 = cur["speed"][i, b] - self.stick, cur["speed"][i + 1, b] - self.stick
+            elif cur["pen"][i, b] * cur["pen"][i + 1, b] < 0:
+                y0, y1 = cur["pen"][i, b], cur["pen"][i + 1, b]
+            else:
+                y0, y1 = cur["N"][i, b], cur["N"][i + 1, b]
+            w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+            self.events.append({
+                "t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]), "kind": kind,
+                "bearing": self.names[b], "N_after": float(cur["N"][i + 1, b]),
+                "ub_x": float((1 - w) * cur["ubx"][i, b] + w * cur["ubx"][i + 1, b])})
+
+
+def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
+                   output_dt: float = 0.005, settings: MujocoSettings | None = None
+                   ) -> FrameResult:
+    """Simulate a frame on FPS bearings with MuJoCo under the x and z ground motion.
+
+    Parameters
+    ----------
+    structure : FrameStructure
+    motion : fps_mj.core.ground_motion.GroundMotion
+        Ground acceleration [m/s^2]; x and z are used (y is ignored, with a warning).
+    ub0 : float
+        Initial horizontal displacement of the whole building on its bearings [m], from rest
+        in the static gravity state.
+    output_dt : float
+        Output interval [s], a whole multiple of the time step.
+    settings : MujocoSettings, optional
+        Default: :class:`MujocoSettings` with the time step of
+        :func:`fps_mj.engines.mujoco.frame_model.stable_timestep` (``h omega_max <= 1``).
+        A step beyond the explicit stability limit ``h omega_max < 2`` is refused.
+
+    Returns
+    -------
+    reference_solver.frame.FrameResult
+        The reference's schema; ``reduced`` is None; ``result.engine == "mujoco"``. Status
+        FAILED with the cause in the message on any MuJoCo warning, NaN, or a slider beyond its
+        dish's capacity (peaks NaN, histories up to the last good sample).
+    """
+    wall0 = time.perf_counter()
+    settings = fmod.frame_settings(structure, settings)
+    dofs = fmod.frame_dofs(structure)
+    h = settings.timestep
+    if h * dofs.omega_max >= 2.0:
+        raise ParameterError(
+            f"timestep {h!r} s is beyond the explicit stability limit 2 / omega_max = "
+            f"{2 / dofs.omega_max:.3g} s of the frame's stiffest mode "
+            f"({dofs.omega_max / 2 / math.pi:.0f} Hz on the gap springs)",
+            argument="timestep", value=h)
+    every = int(round(output_dt / h))
+    if every < 1 or abs(every * h - output_dt) > 1e-9 * output_dt:
+        raise ParameterError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
+                             f"timestep ({h!r} s)", argument="output_dt", value=output_dt)
+    plan = settings.plan_radius if settings.plan_radius is not None else \
+        0.8 * min(b.R for b in structure.bearings)
+    Rmin = min(b.R for b in structure.bearings)
+    capacity = (plan - RIM_MARGIN) * Rmin / (Rmin + settings.slider_radius)
+    if not (isinstance(ub0, (int, float)) and math.isfinite(ub0) and abs(ub0) < capacity):
+        raise ParameterError(f"ub0 must be finite and within the dish capacity "
+                             f"{capacity:.3f} m, got {ub0!r}", argument="ub0", value=ub0)
+    warnings = []
+    accel = np.asarray(motion.accel, dtype=float)
+    if np.any(accel[:, 1] != 0.0):
+        warnings.append("the y component of the ground motion is ignored: the frame is planar "
+                        "(x-z)")
+    m = compiled_frame(structure, settings)
+    d = mujoco.MjData(m)
+    idx = FrameIndex(m, structure)
+    stepper = MultiTangentStepper(m, d, idx.bq, idx.mocap, idx.centre, idx.zc, idx.radius)
+    initial_state(m, d, structure, idx, stepper, float(ub0))
+    col_names, scol, dead, sdrift = column_rows(dofs)
+    names = tuple(b.name for b in structure.bearings)
+    nb = len(names)
+    acc = _Accumulator(nb, len(col_names), h, settings.stick_speed, names)
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mass = m.body_mass.copy()
+    nstep = int(math.floor(motion.duration / h + 1e-9))
+    status, message = Status.SUCCESS, "ok"
+    setup_s = time.perf_counter() - wall0
+    t_solve0 = time.perf_counter()
+    k0 = 0
+    bad = warning_message(d)
+    if bad:
+        status, message = Status.FAILED, f"MuJoCo warned in the initial state: {bad}"
+        nstep = 0
+    while k0 < nstep:
+        n = min(settings.chunk_steps, nstep - k0)
+        ag = motion.accel_at((k0 + np.arange(n)) * h)
+        ag[:, 1] = 0.0
+        xfrc = -mass[None, :, None] * ag[:, None, :]
+        st, sd = stepper.steps(state, xfrc)
+        st[:, 0] = (k0 + 1 + np.arange(n)) * h
+        pre = np.vstack([state[None, :], st[:-1]])
+        pre[0, 0] = k0 * h
+        finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
+        n_ok = n if finite.all() else int(np.argmin(finite))
+        bad = warning_message(d)
+        if n_ok:
+            q = _quantities(pre[:n_ok], sd[:n_ok], st[:n_ok], ag[:n_ok], idx, m, settings,
+                            scol, sdrift)
+            k = np.arange(n_ok) + k0
+            acc.add(q, np.nonzero(k % every == 0)[0])
+        if bad or n_ok < n:
+            parts = [bad] if bad else []
+            if n_ok < n:
+                parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * h:.6g} s")
+            status, message = Status.FAILED, ("MuJoCo frame run diverged: " + "; ".join(parts)
+                                              + f" (timestep {h!r} s)")
+            break
+        if acc.ub.max() > capacity:
+            status, message = Status.FAILED, (
+                f"isolator displacement {acc.ub.max():.3f} m exceeds the dish capacity "
+                f"{capacity:.3f} m")
+            break
+        if acc.max_found >= 4:
+            status, message = Status.FAILED, (f"{acc.max_found} simultaneous contacts on one "
+                                              f"slider (the sensor reports 3 reliably)")
+            break
+        state = st[-1].copy()
+        k0 += n
+    solve_s = time.perf_counter() - t_solve0
+    if status is Status.SUCCESS and nstep % every == 0:
+        # the final state closes the series (its contact forces from a forward pass)
+        mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        stepper.place()
+        mujoco.mj_forward(m, d)
+        agf = motion.accel_at(np.array([nstep * h]))
+        agf[:, 1] = 0.0
+        post = state.copy()
+        post[1 + m.nq:] += h * d.qacc
+        q = _quantities(state[None, :], d.sensordata[None, :].copy(), post[None, :], agf, idx,
+                        m, settings, scol, sdrift)
+        acc.add(q, np.array([0]))
+        if warning_message(d):
+            status, message = Status.FAILED, warning_message(d)
+    return _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead,
+                 idx, ub0, output_dt, motion, setup_s, solve_s, time.perf_counter() - wall0,
+                 nstep, m)
+
+
+def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead, idx,
+          ub0, output_dt, motion, setup_s, solve_s, wall, nstep, m):
+    names = tuple(b.name for b in structure.bearings)
+    nb = len(names)
+    if acc.samples:
+        cat = {k: np.concatenate([s[k] for s in acc.samples]) for k in acc.samples[0]}
+    else:
+        cat = None
+    if cat is None:
+        nn = 0
+        z2 = np.zeros((0, nb))
+        cat = dict(t=np.zeros(0), ub=np.zeros((0, nb, 3)), vb=np.zeros((0, nb, 3)), N=z2,
+                   f=z2, f_mu=z2, fp=z2, phase=z2.astype(int), Vc=np.zeros((0, len(col_names))),
+                   drift=np.zeros((0, len(col_names))),
+                   floor_u=np.zeros((0, len(idx.floor_names))),
+                   floor_acc=np.zeros((0, len(idx.floor_names))))
+    nn = cat["t"].shape[0]
+    W = dofs.W.copy()
+    ok = status is Status.SUCCESS
+    fm = dofs.frame
+    base_mass = sum(float(fm.M[dd] @ fm.r_x) for dd in fm.bearing_dofs[:, 0])
+    m_s = fm.total_mass - base_mass
+    bearings = []
+    for i, nm in enumerate(names):
+        bearings.append({"name": nm, "W_N": float(W[i]), "ub_max_m": float(acc.ub[i]),
+                         "N_max_over_W": float(acc.Nmax[i] / W[i]),
+                         "N_min_over_W": float(max(acc.Nmin[i], 0.0) / W[i]),
+                         "uplift_s": float(acc.uplift[i]),
+                         "f_max_over_W": float(acc.fmax[i] / W[i])})
+    cs_ratio = acc.Vc / np.where(dead > 0, dead, np.inf)
+    drift = cat["drift"]
+    extra = {
+        "N_max_over_W": max(b["N_max_over_W"] for b in bearings),
+        "uplift_s": float(acc.uplift_any),
+        "uplift_total_s": float(acc.uplift.sum()),
+        "column_shear_max_N": float(acc.Vc.max()) if acc.Vc.size else 0.0,
+        "column_shear_max_over_dead_load": float(cs_ratio.max()) if acc.Vc.size else 0.0,
+        "base_shear_max_N": float(acc.V),
+        "column_drift_max": float(np.abs(drift).max()) if drift.size else 0.0,
+    }
+    peaks = {
+        "ub_max_m": float(acc.ub.max()), "ubx_max_m": float(acc.ub.max()),
+        "V_max_over_msg": float(acc.V / (m_s * G)),
+        "f_max_over_W": max(b["f_max_over_W"] for b in bearings),
+        "N_max_over_W": extra["N_max_over_W"],
+        "N_min_over_W": min(b["N_min_over_W"] for b in bearings),
+        "uplift_s": extra["uplift_s"],
+    }
+    assert set(peaks) == set(PEAK_KEYS)
+    if not ok:
+        peaks = {k: float("nan") for k in peaks}
+        extra = {k: float("nan") for k in extra}
+        for b in bearings:
+            for k in list(b):
+                if k not in ("name", "W_N"):
+                    b[k] = float("nan")
+        warnings = [*warnings, message]
+    events = sorted(acc.events, key=lambda e: e["t"])
+    assert all(e["kind"] in EVENT_NAMES for e in events)
+    ub = cat["ub"]
+    vb = cat["vb"]
+    Vsum = cat["Vc"].sum(axis=1)
+    zeros = np.zeros(nn)
+    roof = cat["floor_u"][:, -1] if cat["floor_u"].shape[1] else zeros
+    cps = fmod.frame_contact_parameters(structure, settings)
+    params = {"structure": structure.name, "model": "mujoco-lumped", "ub0": ub0,
+              "output_dt": output_dt, "record_dt": float(motion.dt),
+              "duration": float(motion.duration), "W_total": float(W.sum()), "m_s": m_s,
+              "m_base": base_mass,
+              **{f"mujoco_{k}": v for k, v in
+                 dataclasses.asdict(settings).items()},
+              "mujoco_version": mujoco.__version__, "mujoco_nstep": nstep,
+              "mujoco_ntendon": int(m.ntendon), "mujoco_nv": int(m.nv),
+              "mujoco_omega_max": dofs.omega_max,
+              "mujoco_h_omega_max": settings.timestep * dofs.omega_max,
+              "mujoco_solref": [list(c["solref"]) for c in cps],
+              "mujoco_m_eff": [c["m_eff"] for c in cps],
+              "mujoco_contacts_per_slider_max": acc.max_found,
+              "mujoco_friction_y_max_N": acc.fy,
+              "setup_s": setup_s, "solve_s": solve_s}
+    result = SimulationResult(
+        t=cat["t"], ub=ub[:, 0, :].copy(), vb=vb[:, 0, :].copy(),
+        u=np.stack([roof - ub[:, 0, 0], zeros, zeros], axis=1), N=cat["N"][:, 0].copy(),
+        f=np.stack([cat["f"][:, 0], zeros], axis=1),
+        f_mu=np.stack([cat["f_mu"][:, 0], zeros, zeros], axis=1),
+        f_pend=np.stack([cat["fp"][:, 0], zeros], axis=1),
+        V=np.stack([Vsum, zeros], axis=1), phase=cat["phase"][:, 0].copy(), peaks=peaks,
+        energy={k: float("nan") for k in ("input", "kinetic", "potential", "friction",
+                                          "viscous", "impact", "residual",
+                                          "relative_residual")},
+        status=status, message=message, engine="mujoco", case="frame-mujoco", params=params,
+        warnings=list(warnings), wall_s=wall, events=[{**e} for e in events])
+    return FrameResult(
+        result=result, bearing_names=names, ub_x=ub[:, :, 0].copy(), ub_z=ub[:, :, 2].copy(),
+        N=cat["N"], f=cat["f"], f_mu=cat["f_mu"], phase=cat["phase"],
+        floor_names=idx.floor_names, floor_u=cat["floor_u"], floor_acc=cat["floor_acc"],
+        column_names=col_names, column_shear=cat["Vc"], column_dead_load=dead,
+        column_drift=cat["drift"], W=W, bearings=bearings, peaks=extra, events=events,
+        reduced=None)
