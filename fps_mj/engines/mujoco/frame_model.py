@@ -80,6 +80,10 @@ H_OMEGA = 1.0
 FLOOR_BODY_MASS = 1.0e-6
 
 
+#: Triangle side of the dishes' drawn cap mesh over R [-] (no effect on contact).
+VISUAL_FACET = 0.2
+
+
 @dataclasses.dataclass(frozen=True)
 class Tendon:
     """A fixed tendon ``L = sum coef_j q_j`` [m] with stiffness [N/m] and damping [N s/m]."""
@@ -270,9 +274,14 @@ def frame_contact_parameters(structure: FrameStructure, settings: MujocoSettings
     return out
 
 
-def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None = None):
+def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None = None, *,
+                     tendons: bool = True):
     """The MJCF model of ``structure`` on its bearings, as an :class:`mujoco.MjSpec`
-    (module docstring). ``settings.dish`` must be ``"tangent"`` and ``slider`` ``"sphere"``."""
+    (module docstring). ``settings.dish`` must be ``"tangent"`` and ``slider`` ``"sphere"``.
+
+    ``tendons=False`` leaves the frame's stiffness and damping out (the run then applies the
+    same ``-K_c q - C q'`` through ``qfrc_applied``: :func:`~.frame_run.simulate_frame`'s
+    ``stiffness="kernel"``)."""
     import mujoco
 
     from . import dish as mujoco_dish
@@ -326,15 +335,12 @@ def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None 
         body = spec.worldbody.add_body(name=f"floor_{F}", pos=[0.0, 0.0, zf])
         body.add_joint(name=f"{F}_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
         # the floor's x mass is its nodes' (children); MuJoCo wants a moving body to have
-        # some mass of its own: 1 mg, 5e-12 of the floor's
-        body.explicitinertial = True
-        body.mass = FLOOR_BODY_MASS
-        body.inertia = [FLOOR_BODY_MASS] * 3
+        # some mass of its own: 1 mg in the slab geom, 5e-12 of the floor's
         x0, x1 = min(n.x for n in nodes), max(n.x for n in nodes)
         slab = body.add_geom(default=visual, name=f"slab_{F}", type=mujoco.mjtGeom.mjGEOM_BOX,
                              size=[0.5 * (x1 - x0) + 0.3, 0.3, 0.05],
                              pos=[0.5 * (x0 + x1), 0.0, 0.0], rgba=[0.3, 0.5, 0.8, 0.5])
-        slab.mass = 0.0
+        slab.mass = FLOOR_BODY_MASS
         for n in nodes:
             nb_ = body.add_body(name=f"node_{n.name}", pos=[n.x, 0.0, n.z - zf])
             nb_.add_joint(name=f"{n.name}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
@@ -357,7 +363,8 @@ def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None 
         g.mass = float(mass_of[f"bearing_{b.name}_z"])
         Rd = b.R + rs
         plan = settings.plan_radius if settings.plan_radius is not None else 0.8 * b.R
-        facet = settings.facet_size if settings.facet_size is not None else 0.04 * b.R
+        # the cap mesh is only drawn (the tangent plane is the contact): coarse
+        facet = settings.facet_size if settings.facet_size is not None else VISUAL_FACET * b.R
         dname = f"dish_{b.name}"
         mujoco_dish.add_tangent_dish(spec, radius=Rd, zc=b.R, plan_radius=plan,
                                      facet_size=facet, default_class="dish", name=dname)
@@ -383,8 +390,15 @@ def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None 
         s.objname = f"slider_{b.name}"
         # fields found(1) force(2) dist(8) normal(32) tangent(64); the nearest 4 contacts
         s.intprm = [1 | 2 | 8 | 32 | 64, 1, 4]
+    # the static gravity state, at rest (the dishes' rest pose is the tangent plane at the
+    # bottom, which is also the plane at the statically pressed-in pivot)
+    qpos = np.zeros(len(dofs.joints) + len(structure.bearings))
+    order = [j.name for j in spec.joints]
+    for jn, v in zip(dofs.joints, dofs.static_q):
+        qpos[order.index(jn)] = v
+    spec.add_key(name="static", qpos=qpos.tolist())
     # the frame's stiffness and damping
-    for t in dofs.tendons:
+    for t in dofs.tendons if tendons else ():
         ten = spec.add_tendon(name=t.name)
         ten.stiffness = [t.stiffness, 0.0, 0.0]
         ten.damping = [t.damping, 0.0, 0.0]
@@ -395,9 +409,10 @@ def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None 
     return spec
 
 
-def compile_frame(structure: FrameStructure, settings: MujocoSettings | None = None):
+def compile_frame(structure: FrameStructure, settings: MujocoSettings | None = None, *,
+                  tendons: bool = True):
     """The compiled model (:func:`build_frame_spec`)."""
-    return build_frame_spec(structure, settings).compile()
+    return build_frame_spec(structure, settings, tendons=tendons).compile()
 
 
 def write_frame_mjcf(folder, structure: FrameStructure | None = None,

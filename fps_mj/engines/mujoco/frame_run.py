@@ -50,11 +50,15 @@ from .observe import contact_arrays, contact_sensor_layout
 from .settings import RIM_MARGIN, MujocoSettings
 from .stepping import MultiTangentStepper, warning_message
 
+#: How the frame's stiffness and damping enter the run (see :func:`simulate_frame`).
+STIFFNESS = ("tendons", "kernel")
+
 
 @functools.lru_cache(maxsize=8)
-def compiled_frame(structure: FrameStructure, settings: MujocoSettings) -> mujoco.MjModel:
+def compiled_frame(structure: FrameStructure, settings: MujocoSettings,
+                   tendons: bool = True) -> mujoco.MjModel:
     """Compiled model of ``structure`` with ``settings`` (cached; treat as read-only)."""
-    return fmod.compile_frame(structure, settings)
+    return fmod.compile_frame(structure, settings, tendons=tendons)
 
 
 class FrameIndex:
@@ -248,8 +252,8 @@ class _Accumulator:
 
 
 def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
-                   output_dt: float = 0.005, settings: MujocoSettings | None = None
-                   ) -> FrameResult:
+                   output_dt: float = 0.005, settings: MujocoSettings | None = None,
+                   stiffness: str = "tendons") -> FrameResult:
     """Simulate a frame on FPS bearings with MuJoCo under the x and z ground motion.
 
     Parameters
@@ -266,6 +270,12 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
         Default: :class:`MujocoSettings` with the time step of
         :func:`fps_mj.engines.mujoco.frame_model.stable_timestep` (``h omega_max <= 1``).
         A step beyond the explicit stability limit ``h omega_max < 2`` is refused.
+    stiffness : {"tendons", "kernel"}
+        ``"tendons"``: the model's fixed tendons carry the frame's stiffness and damping
+        (the shipped MJCF). ``"kernel"``: the same model without them, the stepping kernel
+        applying the same ``-K_c q - C q'`` through ``qfrc_applied`` from the state before
+        each step, as MuJoCo's passive forces do: the same numbers (tested), without
+        MuJoCo's per-wrap tendon cost.
 
     Returns
     -------
@@ -300,10 +310,15 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
     if np.any(accel[:, 1] != 0.0):
         warnings.append("the y component of the ground motion is ignored: the frame is planar "
                         "(x-z)")
-    m = compiled_frame(structure, settings)
+    if stiffness not in STIFFNESS:
+        raise ParameterError(f"stiffness must be one of {', '.join(STIFFNESS)}, got "
+                             f"{stiffness!r}", argument="stiffness", value=stiffness)
+    m = compiled_frame(structure, settings, stiffness == "tendons")
     d = mujoco.MjData(m)
     idx = FrameIndex(m, structure)
-    stepper = MultiTangentStepper(m, d, idx.bq, idx.mocap, idx.centre, idx.zc, idx.radius)
+    linear = None if stiffness == "tendons" else (dofs.Kc, dofs.Cc, idx.q, idx.v)
+    stepper = MultiTangentStepper(m, d, idx.bq, idx.mocap, idx.centre, idx.zc, idx.radius,
+                                  linear)
     initial_state(m, d, structure, idx, stepper, float(ub0))
     col_names, scol, dead, sdrift = column_rows(dofs)
     names = tuple(b.name for b in structure.bearings)
@@ -373,11 +388,11 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
             status, message = Status.FAILED, warning_message(d)
     return _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead,
                  idx, ub0, output_dt, motion, setup_s, solve_s, time.perf_counter() - wall0,
-                 nstep, m)
+                 nstep, m, stiffness)
 
 
 def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead, idx,
-          ub0, output_dt, motion, setup_s, solve_s, wall, nstep, m):
+          ub0, output_dt, motion, setup_s, solve_s, wall, nstep, m, stiffness):
     names = tuple(b.name for b in structure.bearings)
     nb = len(names)
     if acc.samples:
@@ -448,7 +463,8 @@ def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, 
               **{f"mujoco_{k}": v for k, v in
                  dataclasses.asdict(settings).items()},
               "mujoco_version": mujoco.__version__, "mujoco_nstep": nstep,
-              "mujoco_ntendon": int(m.ntendon), "mujoco_nv": int(m.nv),
+              "mujoco_stiffness": stiffness, "mujoco_ntendon": int(m.ntendon),
+              "mujoco_nv": int(m.nv),
               "mujoco_omega_max": dofs.omega_max,
               "mujoco_h_omega_max": settings.timestep * dofs.omega_max,
               "mujoco_solref": [list(c["solref"]) for c in cps],

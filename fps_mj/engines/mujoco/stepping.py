@@ -179,9 +179,17 @@ def multi_tangent_kernel():
 
     @numba.njit(nogil=True, cache=True)
     def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
-            bq, im, cx, cy, zc, radius, out_q, out_v, out_sd):
+            bq, im, cx, cy, zc, radius, qfrc_applied, K, C, jq, jv, out_q, out_v, out_sd):
         n = xfrc.shape[0]
+        nk = jq.shape[0]
         for k in range(n):
+            # linear forces -K q - C q' on the joints jq/jv (empty: none), from the state
+            # before the step, as MuJoCo's own passive forces would be
+            for a in range(nk):
+                fa = 0.0
+                for b in range(nk):
+                    fa -= K[a, b] * qpos[jq[b]] + C[a, b] * qvel[jv[b]]
+                qfrc_applied[jv[a]] = fa
             for i in range(bq.shape[0]):
                 # unit vector from the dish's centre C0 to the pivot, the tangent point at
                 # radius along it (dish.tangent_pose)
@@ -228,10 +236,14 @@ class MultiTangentStepper:
     zc, radius : (nd,) arrays
         Height of each dish's centre of curvature relative to its slider's rest position, and
         its surface radius [m].
+    linear : tuple, optional
+        ``(K, C, qadr, dofadr)``: linear forces ``-K q - C q'`` [N] applied to the joints at
+        ``qadr``/``dofadr`` through ``qfrc_applied`` before every step, from the state before
+        it (what MuJoCo's passive tendon forces do, without MuJoCo's per-wrap tendon cost).
     """
 
     def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, base_q, mocap, centre, zc,
-                 radius):
+                 radius, linear=None):
         if m.nu or m.na or mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS) != (
                 1 + m.nq + m.nv):
             raise RuntimeError("the tangent-plane stepper expects a model without actuators")
@@ -242,6 +254,13 @@ class MultiTangentStepper:
         self.cx, self.cy = np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1])
         self.zc = np.ascontiguousarray(zc, dtype=float)
         self.radius = np.ascontiguousarray(radius, dtype=float)
+        if linear is None:
+            linear = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0, np.int64),
+                      np.zeros(0, np.int64))
+        K, C, jq, jv = linear
+        self.K, self.C = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(C, dtype=float)
+        self.jq = np.ascontiguousarray(jq, dtype=np.int64)
+        self.jv = np.ascontiguousarray(jv, dtype=np.int64)
         self.run = multi_tangent_kernel()
 
     def __enter__(self):
@@ -251,8 +270,11 @@ class MultiTangentStepper:
         return False
 
     def place(self) -> None:
-        """Move every dish to its slider now (as the kernel does before a step)."""
+        """Move every dish to its slider and set the linear forces now (as the kernel does
+        before a step)."""
         d = self.d
+        if self.jq.size:
+            d.qfrc_applied[self.jv] = -(self.K @ d.qpos[self.jq] + self.C @ d.qvel[self.jv])
         for i in range(self.bq.shape[0]):
             pos, quat = mujoco_dish.tangent_pose(d.qpos[self.bq[i]], radius=self.radius[i],
                                                  zc=self.zc[i])
@@ -269,7 +291,8 @@ class MultiTangentStepper:
         t0 = d.time
         done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
                         d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc), self.bq,
-                        self.im, self.cx, self.cy, self.zc, self.radius, out_q, out_v, out_sd)
+                        self.im, self.cx, self.cy, self.zc, self.radius, d.qfrc_applied,
+                        self.K, self.C, self.jq, self.jv, out_q, out_v, out_sd)
         t = t0 + m.opt.timestep * np.arange(1, n + 1)
         st = np.column_stack([t, out_q, out_v])
         if done < n:
