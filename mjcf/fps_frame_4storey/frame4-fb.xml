@@ -1,7 +1,7 @@
 <mujoco model="fps_frame_frame4-fb">
   <compiler angle="radian"/>
 
-  <option timestep="0.0005" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
+  <option timestep="0.001" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
     <flag autoreset="disable" island="disable"/>
   </option>
 
@@ -125,9 +125,9 @@
   </worldbody>
 
   <contact>
-    <pair geom1="slider_1" geom2="dish_1" name="slider_dish_1" friction="0.07 0.07 0 0 0" solref="-478709 -104.798" solreffriction="0 -20" solimp="0.01 0.01"/>
-    <pair geom1="slider_2" geom2="dish_2" name="slider_dish_2" friction="0.07 0.07 0 0 0" solref="-492717 -102.981" solreffriction="0 -20" solimp="0.01 0.01"/>
-    <pair geom1="slider_3" geom2="dish_3" name="slider_dish_3" friction="0.07 0.07 0 0 0" solref="-478709 -104.798" solreffriction="0 -20" solimp="0.01 0.01"/>
+    <pair geom1="slider_1" geom2="dish_1" name="slider_dish_1" friction="0.07 0.07 0 0 0" solref="-478709 -104.798" solreffriction="0 -10" solimp="0.01 0.01"/>
+    <pair geom1="slider_2" geom2="dish_2" name="slider_dish_2" friction="0.07 0.07 0 0 0" solref="-492717 -102.981" solreffriction="0 -10" solimp="0.01 0.01"/>
+    <pair geom1="slider_3" geom2="dish_3" name="slider_dish_3" friction="0.07 0.07 0 0 0" solref="-478709 -104.798" solreffriction="0 -10" solimp="0.01 0.01"/>
   </contact>
 
   <tendon>

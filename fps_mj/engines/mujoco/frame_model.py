@@ -232,9 +232,13 @@ def frame_dofs(structure: FrameStructure) -> FrameDofs:
                      W=static.N.copy(), omega_max=float(math.sqrt(max(w2g.max(), 0.0))))
 
 
-def stable_timestep(structure: FrameStructure, *, cap: float = 5.0e-4) -> float:
+def stable_timestep(structure: FrameStructure, *, cap: float = 1.0e-3) -> float:
     """The default step [s]: ``H_OMEGA / omega_max`` rounded down to 1, 2, 2.5 or 5 x 10^k,
-    at most ``cap`` (the single-storey default)."""
+    at most ``cap``. Measured against the reference (lumped mass, Corralitos and Pacoima x+z;
+    mjcf/fps_frame_4storey/README.md): at ``h omega_max`` = 0.2-1 the peaks of ub, base
+    shear, column shear and N are within 0.6 % and the uplift times within 2 %; at 1.9
+    (frame4-nofb at 0.5 ms) N max is off by 6.6x, the stiffest mode (the bearing node on its
+    gap spring and column) near the limit 2."""
     h = min(cap, H_OMEGA / frame_dofs(structure).omega_max)
     e = math.floor(math.log10(h))
     for m in (5.0, 2.5, 2.0, 1.0):
