@@ -141,15 +141,17 @@ def test_kernel_forces_equal_the_tendons():
 @pytest.mark.parametrize("name", FRAMES)
 def test_statics_contact_forces_carry_the_weight(name):
     # at rest in the gravity state for 0.5 s: the three contact forces sum to the weight and
-    # each equals the static analysis's N_b. Tolerance: the contact's own resolution, the
-    # friction rows' creep and the impedance's O(d) (measured: 3e-6 of W_b at 0.5 s)
+    # each equals the static analysis's N_b. Tolerances: the sum 1e-8 (measured 1.6e-9 at
+    # 0.5 s: the vertical equilibrium settles to the solver's tolerance); each 1e-5, the
+    # contact's own resolution (measured 3.7e-6 of W_b: the stuck sliders creep < 1e-6 m
+    # under the gravity thrust, which shifts load between the column lines)
     s = fm.load_frame(name)
     r = fr.simulate_frame(s, gm.free(0.5))
     assert r.success, r.result.message
     W = fmod.frame_dofs(s).W
     total = fm.FrameModel(s, mass="lumped").total_mass * G
     assert r.N[0].sum() == pytest.approx(total, rel=1e-9)
-    assert r.N[-1].sum() == pytest.approx(total, rel=1e-5)
+    assert r.N[-1].sum() == pytest.approx(total, rel=1e-8)
     np.testing.assert_allclose(r.N[-1], W, rtol=1e-5)
     np.testing.assert_allclose(r.W, fm.FrameModel(s, mass="lumped").gravity().N)
     assert np.abs(r.ub_x).max() < 1e-5  # stuck (friction creep)
@@ -169,9 +171,9 @@ def test_rigid_frame_swings_with_the_pendulum_half_period(name):
     # docs/physics.md §7: from rest at x0 = 0.2 m > mu R the rigid block slides for
     # pi sqrt(R/g) and stops. 100x stiffer concrete (T0 = 55-71 ms: the period shift is
     # (T0/Tb)^2 / 2 < 1e-3) rather than the reference test's 1000x, which would cut the
-    # explicit step 3x more. Issue 10: 0.2 %, all bearings together. MuJoCo's stop is located
-    # where the slip speed crosses stick_speed (1e-4 m/s; the speed falls at mu g cos: 0.1 ms
-    # early), to within the step
+    # explicit step 3x more. Issue 10: 0.2 %, all bearings together (measured: +0.01 to
+    # +0.02 % fb, +0.06 % nofb). MuJoCo's stop is located where the slip speed crosses
+    # stick_speed (1e-4 m/s), by interpolation between steps
     s = fm.load_frame(name).scaled_stiffness(100.0)
     r = fr.simulate_frame(s, gm.free(duration=1.6, dt=0.01), ub0=0.2, stiffness="kernel")
     assert r.success, r.result.message
@@ -197,7 +199,7 @@ def _rel(a, b):
 @pytest.mark.parametrize("name", FRAMES)
 def test_corralitos_against_the_reference(name, corralitos_runs):
     # issue 10, no uplift on Corralitos x+z: peak isolator deformation 2 %, base shear 3 %,
-    # N max per bearing 5 % (measured: 0.02 %, 0.1 %, 0.3 %)
+    # N max per bearing 5 % (measured: 0.02 %, 0.1 %, 0.5 %; README)
     r, q = corralitos_runs[name]
     assert r.success and q.success, r.result.message
     assert isinstance(r, FrameResult)
@@ -216,7 +218,7 @@ def test_corralitos_against_the_reference(name, corralitos_runs):
 def test_pacoima_uplift_against_the_reference(name, pacoima_runs):
     # Pacoima x+z lifts the outer bearings (and, without foundation beams, the inner one
     # briefly). Issue 10: uplift time per bearing 10 %, impact N (the bearing's N max, reached
-    # at a landing) 15 % (measured: 1 % and 0.4 %); every bearing that flies in one flies in
+    # at a landing) 15 % (measured: 0.7 % and 0.4 %); every bearing that flies in one flies in
     # the other, with as many liftoffs
     r, q = pacoima_runs[name]
     assert r.success and q.success, r.result.message
