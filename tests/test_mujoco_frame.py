@@ -159,9 +159,14 @@ def test_statics_contact_forces_carry_the_weight(name):
 
 
 def test_a_too_long_step_is_refused():
+    # h omega_max > 1.25 (frame_model.H_OMEGA_MAX: N max measured 1.3x off at 1.37); the
+    # single-storey default 0.5 ms is 1.91 for frame4-nofb, 0.45 for frame4-fb
     s = fm.load_frame("frame4-nofb")
-    with pytest.raises(ParameterError, match="stability"):
-        fr.simulate_frame(s, gm.free(0.1), settings=MujocoSettings(timestep=1e-3))
+    for h in (1e-3, 5e-4):
+        with pytest.raises(ParameterError, match="stiffest mode"):
+            fr.simulate_frame(s, gm.free(0.1), settings=MujocoSettings(timestep=h))
+    assert fr.simulate_frame(fm.load_frame("frame4-fb"), gm.free(0.1),
+                             settings=MujocoSettings(timestep=5e-4)).success
 
 
 # --- the pendulum ------------------------------------------------------------------------------

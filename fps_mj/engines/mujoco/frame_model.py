@@ -71,9 +71,15 @@ from fps_mj.core.frame import FrameModel, FrameStructure, G
 
 from .settings import MujocoSettings
 
-#: Largest ``timestep * omega_max`` :func:`stable_timestep` allows: semi-implicit Euler is
-#: stable below 2 on an undamped oscillator; 1 leaves a factor 2 (measured in the README).
+#: ``timestep * omega_max`` of :func:`stable_timestep` (at most). Semi-implicit Euler is stable
+#: below 2 on an undamped oscillator, but measured against the reference (frame4-nofb,
+#: Corralitos and Pacoima x+z) the peaks stay within 0.5 % up to 1.2 and N max is off by
+#: 1.3-1.4x at 1.37, 6.6x at 1.9: the bare column base ringing on its gap spring.
 H_OMEGA = 1.0
+
+#: Largest ``timestep * omega_max`` a run accepts (the measured accuracy cliff above, with
+#: the default's rounding room): a longer step is refused, not run.
+H_OMEGA_MAX = 1.25
 
 
 #: Mass of a floor body itself [kg] (its nodes carry the floor's mass).
@@ -235,10 +241,9 @@ def frame_dofs(structure: FrameStructure) -> FrameDofs:
 def stable_timestep(structure: FrameStructure, *, cap: float = 1.0e-3) -> float:
     """The default step [s]: ``H_OMEGA / omega_max`` rounded down to 1, 2, 2.5 or 5 x 10^k,
     at most ``cap``. Measured against the reference (lumped mass, Corralitos and Pacoima x+z;
-    mjcf/fps_frame_4storey/README.md): at ``h omega_max`` = 0.2-1 the peaks of ub, base
-    shear, column shear and N are within 0.6 % and the uplift times within 2 %; at 1.9
-    (frame4-nofb at 0.5 ms) N max is off by 6.6x, the stiffest mode (the bearing node on its
-    gap spring and column) near the limit 2."""
+    mjcf/fps_frame_4storey/README.md): at ``h omega_max`` = 0.2-1.2 the peaks of ub, base
+    shear, column shear and N are within 0.6 % and the uplift times within 2 %; at 1.37 N max
+    is off by 1.3x, at 1.9 (frame4-nofb at 0.5 ms) by 6.6x (:data:`H_OMEGA`)."""
     h = min(cap, H_OMEGA / frame_dofs(structure).omega_max)
     e = math.floor(math.log10(h))
     for m in (5.0, 2.5, 2.0, 1.0):

@@ -269,7 +269,10 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
     settings : MujocoSettings, optional
         Default: :class:`MujocoSettings` with the time step of
         :func:`fps_mj.engines.mujoco.frame_model.stable_timestep` (``h omega_max <= 1``).
-        A step beyond the explicit stability limit ``h omega_max < 2`` is refused.
+        A step with ``h omega_max > 1.25`` is refused (``frame_model.H_OMEGA_MAX``: the
+        peaks are measured off by 1.3x at 1.37, although 2 is the stability limit); so is the
+        single-storey default 0.5 ms for frame4-nofb. To change other settings, start from
+        ``frame_model.frame_settings(structure)`` (``dataclasses.replace``).
     stiffness : {"tendons", "kernel"}
         ``"tendons"``: the model's fixed tendons carry the frame's stiffness and damping
         (the shipped MJCF). ``"kernel"``: the same model without them, the stepping kernel
@@ -288,12 +291,12 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
     settings = fmod.frame_settings(structure, settings)
     dofs = fmod.frame_dofs(structure)
     h = settings.timestep
-    if h * dofs.omega_max >= 2.0:
+    if h * dofs.omega_max > fmod.H_OMEGA_MAX:
         raise ParameterError(
-            f"timestep {h!r} s is beyond the explicit stability limit 2 / omega_max = "
-            f"{2 / dofs.omega_max:.3g} s of the frame's stiffest mode "
-            f"({dofs.omega_max / 2 / math.pi:.0f} Hz on the gap springs)",
-            argument="timestep", value=h)
+            f"timestep {h!r} s is too long for the frame's stiffest mode "
+            f"({dofs.omega_max / 2 / math.pi:.0f} Hz on the gap springs): h omega_max = "
+            f"{h * dofs.omega_max:.2f} > {fmod.H_OMEGA_MAX} (explicit stability and accuracy; "
+            f"default {fmod.stable_timestep(structure)!r} s)", argument="timestep", value=h)
     every = int(round(output_dt / h))
     if every < 1 or abs(every * h - output_dt) > 1e-9 * output_dt:
         raise ParameterError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
