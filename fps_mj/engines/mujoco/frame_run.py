@@ -186,6 +186,82 @@ def _quantities(st, sd, post, ag, idx: FrameIndex, m, settings, scol, sdrift):
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _lean_kernel():
+    """The per-step quantities that peaks and events need, compiled (numba): what
+    :func:`_quantities` computes for the output samples, for every step, without numpy's
+    temporaries (they cost ~40 % of a run)."""
+    import numba
+
+    @numba.njit(nogil=True, cache=True)
+    def lean(st, sd, nq, bq, bv, zc, R, start, slot, nslot, off_f, off_n, off_t, qidx, scol,
+             stick, FLIGHT, STICK, SLIP, ubx, N, f, fy, speed, pen, phase, Vc, nfound):
+        n, nb = N.shape
+        for k in range(n):
+            for i in range(nb):
+                Ni = 0.0
+                Fx = 0.0
+                Fy = 0.0
+                nf = 0
+                for s in range(nslot):
+                    b = start[i] + s * slot
+                    f0, f1, f2 = sd[k, b + off_f], sd[k, b + off_f + 1], sd[k, b + off_f + 2]
+                    nx, ny, nz = sd[k, b + off_n], sd[k, b + off_n + 1], sd[k, b + off_n + 2]
+                    ax, ay, az = sd[k, b + off_t], sd[k, b + off_t + 1], sd[k, b + off_t + 2]
+                    # t2 = normal x t1; the force on the slider is minus the contact-frame one
+                    bx, by = ny * az - nz * ay, nz * ax - nx * az
+                    Fx -= f0 * nx + f1 * ax + f2 * bx
+                    Fy -= f0 * ny + f1 * ay + f2 * by
+                    Ni += f0
+                    if f0 != 0.0:
+                        nf += 1
+                N[k, i] = Ni
+                f[k, i] = -Fx
+                fy[k, i] = Fy
+                nfound[k, i] = nf
+                wx, wy, wz = st[k, 1 + bq[i, 0]], st[k, 1 + bq[i, 1]], st[k, 1 + bq[i, 2]] - zc[i]
+                rn = np.sqrt(wx * wx + wy * wy + wz * wz)
+                pen[k, i] = rn - R[i]
+                ubx[k, i] = wx
+                ux, uy, uz = wx / rn, wy / rn, wz / rn
+                vx = st[k, 1 + nq + bv[i, 0]]
+                vy = st[k, 1 + nq + bv[i, 1]]
+                vz = st[k, 1 + nq + bv[i, 2]]
+                vr = vx * ux + vy * uy + vz * uz
+                tx, ty, tz = vx - vr * ux, vy - vr * uy, vz - vr * uz
+                sp = np.sqrt(tx * tx + ty * ty + tz * tz)
+                speed[k, i] = sp
+                phase[k, i] = FLIGHT if Ni <= 0.0 else (STICK if sp < stick else SLIP)
+            for c in range(scol.shape[0]):
+                v = 0.0
+                for j in range(qidx.shape[0]):
+                    v += scol[c, j] * st[k, 1 + qidx[j]]
+                Vc[k, c] = v
+
+    return lean
+
+
+def _lean_quantities(st, sd, idx: FrameIndex, m, settings, scol) -> dict:
+    """Per-step ``t, ubx, N, f, fy, speed, pen, phase, Vc, nfound`` (see :func:`_lean_kernel`)."""
+    n, nb = st.shape[0], idx.bq.shape[0]
+    rows0, slot, fields = idx.sensors[0]
+    start = np.array([r.start for r, _, _ in idx.sensors], dtype=np.int64)
+    nslot = (rows0.stop - rows0.start) // slot
+    out = {k: np.empty((n, nb)) for k in ("ubx", "N", "f", "fy", "speed", "pen")}
+    out["phase"] = np.empty((n, nb), dtype=np.int64)
+    out["nfound"] = np.empty((n, nb), dtype=np.int64)
+    out["Vc"] = np.empty((n, scol.shape[0]))
+    _lean_kernel()(np.ascontiguousarray(st), np.ascontiguousarray(sd), m.nq, idx.bq, idx.bv,
+                   idx.zc, idx.R, start, slot, nslot, fields["force"].start,
+                   fields["normal"].start, fields["tangent"].start, idx.q,
+                   np.ascontiguousarray(scol), settings.stick_speed, int(Phase.FLIGHT),
+                   int(Phase.STICK), int(Phase.SLIP), out["ubx"], out["N"], out["f"],
+                   out["fy"], out["speed"], out["pen"], out["phase"], out["Vc"],
+                   out["nfound"])
+    out["t"] = st[:, 0]
+    return out
+
+
 class _Accumulator:
     def __init__(self, nb, ncol, dt, stick_speed, names):
         self.dt, self.stick, self.names = dt, stick_speed, names
@@ -204,12 +280,14 @@ class _Accumulator:
         self.prev = None
         self.max_found = 0
 
-    def add(self, q, sel, events=True):
-        if sel.size:
-            self.samples.append({k: q[k][sel] for k in
+    def add(self, q, full=None):
+        """``q``: the per-step lean quantities; ``full``: :func:`_quantities` at the output
+        samples among them."""
+        if full is not None and full["t"].size:
+            self.samples.append({k: full[k] for k in
                                  ("t", "ub", "vb", "N", "f", "f_mu", "fp", "phase", "Vc", "drift",
-                                  "floor_u", "floor_acc") if k in q})
-        self.ub = np.maximum(self.ub, np.abs(q["ub"][:, :, 0]).max(axis=0))
+                                  "floor_u", "floor_acc")})
+        self.ub = np.maximum(self.ub, np.abs(q["ubx"]).max(axis=0))
         self.Nmax = np.maximum(self.Nmax, q["N"].max(axis=0))
         self.Nmin = np.minimum(self.Nmin, q["N"].min(axis=0))
         self.fmax = np.maximum(self.fmax, np.abs(q["f"]).max(axis=0))
@@ -220,12 +298,11 @@ class _Accumulator:
         self.Vc = np.maximum(self.Vc, np.abs(q["Vc"]).max(axis=0))
         self.fy = max(self.fy, float(np.abs(q["fy"]).max()))
         self.max_found = max(self.max_found, int(q["nfound"].max()))
-        if events:
-            self._events(q)
+        self._events(q)
 
     def _events(self, q):
         cur = dict(t=q["t"], phase=q["phase"], speed=q["speed"], N=q["N"], pen=q["pen"],
-                   ubx=q["ub"][:, :, 0])
+                   ubx=q["ubx"])
         if self.prev is not None:
             cur = {k: np.concatenate([self.prev[k], v]) for k, v in cur.items()}
         self.prev = {k: v[-1:] for k, v in cur.items()}
@@ -352,10 +429,10 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
         n_ok = n if finite.all() else int(np.argmin(finite))
         bad = warning_message(d)
         if n_ok:
-            q = _quantities(pre[:n_ok], sd[:n_ok], st[:n_ok], ag[:n_ok], idx, m, settings,
-                            scol, sdrift)
-            k = np.arange(n_ok) + k0
-            acc.add(q, np.nonzero(k % every == 0)[0])
+            sel = np.nonzero((np.arange(n_ok) + k0) % every == 0)[0]
+            acc.add(_lean_quantities(pre[:n_ok], sd[:n_ok], idx, m, settings, scol),
+                    _quantities(pre[sel], sd[sel], st[sel], ag[sel], idx, m, settings, scol,
+                                sdrift))
         if bad or n_ok < n:
             parts = [bad] if bad else []
             if n_ok < n:
@@ -384,9 +461,10 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
         agf[:, 1] = 0.0
         post = state.copy()
         post[1 + m.nq:] += h * d.qacc
-        q = _quantities(state[None, :], d.sensordata[None, :].copy(), post[None, :], agf, idx,
-                        m, settings, scol, sdrift)
-        acc.add(q, np.array([0]))
+        sdf = d.sensordata[None, :].copy()
+        acc.add(_lean_quantities(state[None, :], sdf, idx, m, settings, scol),
+                _quantities(state[None, :], sdf, post[None, :], agf, idx, m, settings, scol,
+                            sdrift))
         if warning_message(d):
             status, message = Status.FAILED, warning_message(d)
     return _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead,
