@@ -3,6 +3,8 @@
 
   <visual>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.6 0.6 0.6"/>
+    <map force="0.00695024"/>
+    <scale forcewidth="0.08" contactwidth="0.05" contactheight="0.01"/>
   </visual>
 
   <asset>
@@ -13,7 +15,8 @@
   <include file="frame4-fb.xml"/>
 
   <worldbody>
-    <geom name="floor" size="0 0 0.05" pos="0 0 -0.25" type="plane" contype="0" conaffinity="0" material="grid"/>
-    <light pos="0 0 3"/>
+    <geom name="floor" size="0 0 0.05" pos="5 0 -0.25" type="plane" contype="0" conaffinity="0" material="grid"/>
+    <camera name="front" quat="0.707107 0.707107 0 0" pos="5 -27.192 6.18"/>
+    <light pos="5 -6.18 24.72" dir="0 0.242536 -0.970143"/>
   </worldbody>
 </mujoco>

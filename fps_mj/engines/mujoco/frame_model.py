@@ -433,12 +433,45 @@ def write_frame_mjcf(folder, structure: FrameStructure | None = None,
     from fps_mj.core.frame import load_frame
     from fps_mj.core.results import atomic_write_text
 
-    from .model import scene_xml
-
     folder = Path(folder)
     structures = [structure] if structure is not None else [load_frame("frame4-fb"),
                                                             load_frame("frame4-nofb")]
     for s in structures:
         atomic_write_text(folder / f"{s.name}.xml", build_frame_spec(s, settings).to_xml())
-    xml = scene_xml(f"{structures[0].name}.xml", name=f"{structures[0].name} scene")
+    first = structures[0]
+    m = compile_frame(first, settings)
+    xml = frame_scene_xml(f"{first.name}.xml", name=f"{first.name} scene",
+                          W=float(np.mean(frame_dofs(first).W)), meanmass=float(m.stat.meanmass),
+                          structure=first)
     atomic_write_text(folder / "scene.xml", xml)
+
+
+def frame_scene_xml(model_file: str, *, name: str, W: float, meanmass: float,
+                    structure: FrameStructure) -> str:
+    """A Menagerie-style scene that includes ``model_file`` and adds a floor, a light above the
+    building and a camera facing its plane; contact arrows sized so that a force W [N] (the
+    mean bearing load) draws :data:`~.model.FORCE_ARROW_AT_W` long."""
+    import mujoco
+
+    from .model import size_contact_visuals
+
+    xs = [n.x for n in structure.nodes]
+    zs = [n.z for n in structure.nodes]
+    cx, top = 0.5 * (min(xs) + max(xs)), max(zs)
+    scene = mujoco.MjSpec()
+    scene.modelname = name
+    scene.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    scene.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    size_contact_visuals(scene.visual, W=W, meanmass=meanmass)
+    tex = scene.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=300, height=300,
+                            rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3])
+    mat = scene.add_material(name="grid", texrepeat=[5, 5], reflectance=0.2)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    scene.worldbody.add_light(pos=[cx, -0.5 * top, 2.0 * top], dir=[0, 0.25, -1])
+    scene.worldbody.add_camera(name="front", pos=[cx, -2.2 * top, 0.5 * top],
+                               xyaxes=[1, 0, 0, 0, 0, 1])
+    scene.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                             pos=[cx, 0, -0.25], material="grid", contype=0, conaffinity=0)
+    xml = scene.to_xml()
+    return xml.replace("<worldbody>", f'<include file="{model_file}"/>\n\n  <worldbody>', 1)
