@@ -220,6 +220,20 @@ def test_corralitos_against_the_reference(name, corralitos_runs):
 
 
 @pytest.mark.parametrize("name", FRAMES)
+def test_corralitos_energy_balance(name, corralitos_runs):
+    # the work of every force over MuJoCo's steps (h F_k v_{k+1}, semi-implicit Euler) and the
+    # mechanical energy at both ends: the residual is the first-order accounting error of the
+    # step, measured 2.0 % of the input at 1 ms (fb), 0.56 % at 0.25 ms (nofb), falling with h
+    # (0.5 % for fb at 0.25 ms): bound 3 %. Friction and viscous dissipation agree with the
+    # reference's to 1 % (measured 0.01-0.04 % and 0.1-0.3 %)
+    r, q = corralitos_runs[name]
+    e, eq = r.result.energy, q.result.energy
+    assert abs(e["relative_residual"]) < 0.03
+    assert e["friction"] == pytest.approx(eq["friction"], rel=0.01)
+    assert e["viscous"] == pytest.approx(eq["viscous"], rel=0.01)
+
+
+@pytest.mark.parametrize("name", FRAMES)
 def test_pacoima_uplift_against_the_reference(name, pacoima_runs):
     # Pacoima x+z lifts the outer bearings (and, without foundation beams, the inner one
     # briefly). Issue 10: uplift time per bearing 10 %, impact N (the bearing's N max, reached

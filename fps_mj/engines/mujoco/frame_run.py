@@ -262,6 +262,65 @@ def _lean_quantities(st, sd, idx: FrameIndex, m, settings, scol) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _work_kernel():
+    """Work of the forces over the steps (numba). Semi-implicit Euler moves a DOF by
+    ``h v_{k+1}`` in step k, so a force F_k (computed at the state before it) does
+    ``h F_k v_{k+1}``: the inertial field ``-m a_g``, the contact's friction and normal forces
+    on each slider (from its sensor), and the damping ``-C v_k`` (explicit, like MuJoCo's
+    tendon damping)."""
+    import numba
+
+    @numba.njit(nogil=True, cache=True)
+    def work(pre, post, sd, ag, h, nq, jv, jdir, mass, C, bv, start, slot, nslot, off_f,
+             off_n, off_t, out):
+        n = pre.shape[0]
+        nj = jv.shape[0]
+        o = 1 + nq
+        for k in range(n):
+            for a in range(nj):
+                va = post[k, o + jv[a]]
+                out[0] -= h * mass[a] * ag[k, jdir[a]] * va
+                cv = 0.0
+                for b in range(nj):
+                    cv += C[a, b] * pre[k, o + jv[b]]
+                out[3] += h * cv * va
+            for i in range(bv.shape[0]):
+                vx, vy, vz = post[k, o + bv[i, 0]], post[k, o + bv[i, 1]], post[k, o + bv[i, 2]]
+                for s in range(nslot):
+                    b = start[i] + s * slot
+                    f0, f1, f2 = sd[k, b + off_f], sd[k, b + off_f + 1], sd[k, b + off_f + 2]
+                    nx, ny, nz = sd[k, b + off_n], sd[k, b + off_n + 1], sd[k, b + off_n + 2]
+                    ax, ay, az = sd[k, b + off_t], sd[k, b + off_t + 1], sd[k, b + off_t + 2]
+                    bx, by, bz = ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
+                    # on the slider: normal -f0 n, friction -(f1 t1 + f2 t2)
+                    out[2] -= h * f0 * (nx * vx + ny * vy + nz * vz)
+                    out[1] += h * (f1 * (ax * vx + ay * vy + az * vz)
+                                   + f2 * (bx * vx + by * vy + bz * vz))
+        return out
+
+    return work
+
+
+def _mechanical_energy(state, idx: FrameIndex, m, dofs: fmod.FrameDofs, structure):
+    """(kinetic, potential of gravity and the frame's springs, the contact springs) [J] of a
+    state (relative motion): ``v^T M v / 2``, ``sum m g v_z + q^T K_c q / 2`` and
+    ``sum k_v pen^2 / 2`` over the pressed-in sliders (pen = |q - C0| - R > 0)."""
+    q = state[1:1 + m.nq][idx.q]
+    v = state[1 + m.nq:][idx.v]
+    ke = 0.5 * float(dofs.mass @ (v * v))
+    vb = state[1 + m.nq:][idx.bv[:, 1]]
+    mb = fmod.bearing_node_mass(dofs)
+    ke += 0.5 * float(mb @ (vb * vb))  # the bearings' y (not driven: zero)
+    is_z = np.array([j.endswith("_z") for j in dofs.joints])
+    pe = float(G * (dofs.mass[is_z] @ q[is_z]) + 0.5 * q @ dofs.Kc @ q)
+    ub = state[1:1 + m.nq][idx.bq]
+    ub[:, 2] -= idx.zc
+    pen = np.maximum(np.linalg.norm(ub, axis=1) - idx.R, 0.0)
+    kv = np.array([b.kv for b in structure.bearings])
+    return ke, pe, 0.5 * float(kv @ (pen * pen))
+
+
 class _Accumulator:
     def __init__(self, nb, ncol, dt, stick_speed, names):
         self.dt, self.stick, self.names = dt, stick_speed, names
@@ -409,6 +468,15 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
     mass = m.body_mass.copy()
     nstep = int(math.floor(motion.duration / h + 1e-9))
     status, message = Status.SUCCESS, "ok"
+    # energy: the work of the forces over the steps and the mechanical energy at both ends
+    e0 = _mechanical_energy(state, idx, m, dofs, structure)
+    works = np.zeros(4)  # input, friction, normal, viscous [J]
+    rows0, slot, fields = idx.sensors[0]
+    wargs = (m.nq, idx.v, np.array([0 if j.endswith("_x") else 2 for j in dofs.joints]),
+             np.ascontiguousarray(dofs.mass), np.ascontiguousarray(dofs.Cc), idx.bv,
+             np.array([r.start for r, _, _ in idx.sensors], dtype=np.int64), slot,
+             (rows0.stop - rows0.start) // slot, fields["force"].start, fields["normal"].start,
+             fields["tangent"].start)
     setup_s = time.perf_counter() - wall0
     t_solve0 = time.perf_counter()
     k0 = 0
@@ -433,6 +501,9 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
             acc.add(_lean_quantities(pre[:n_ok], sd[:n_ok], idx, m, settings, scol),
                     _quantities(pre[sel], sd[sel], st[sel], ag[sel], idx, m, settings, scol,
                                 sdrift))
+            _work_kernel()(np.ascontiguousarray(pre[:n_ok]), np.ascontiguousarray(st[:n_ok]),
+                           np.ascontiguousarray(sd[:n_ok]), np.ascontiguousarray(ag[:n_ok]), h,
+                           *wargs, works)
         if bad or n_ok < n:
             parts = [bad] if bad else []
             if n_ok < n:
@@ -467,13 +538,34 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
                             sdrift))
         if warning_message(d):
             status, message = Status.FAILED, warning_message(d)
+    energy = _energy(e0, _mechanical_energy(state, idx, m, dofs, structure), works) \
+        if status is Status.SUCCESS else None
     return _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead,
                  idx, ub0, output_dt, motion, setup_s, solve_s, time.perf_counter() - wall0,
-                 nstep, m, stiffness)
+                 nstep, m, stiffness, energy)
+
+
+def _energy(e0, e1, works) -> dict:
+    """Energy balance [J] (docs/physics.md §7): input = kinetic + potential + friction +
+    viscous + impact + residual; ``impact`` is what the contacts' normal damping took (the
+    normal forces' work not stored in the contact springs), potential includes the contact
+    springs; all relative to the initial state."""
+    (k0, p0, c0), (k1, p1, c1) = e0, e1
+    # works: input, friction dissipated (minus the friction's work), normal forces' work,
+    # viscous dissipated
+    w_in, w_fric, w_norm, w_visc = (float(x) for x in works)
+    out = {"input": w_in, "kinetic": k1 - k0, "potential": p1 - p0 + c1 - c0,
+           "friction": w_fric, "viscous": w_visc, "impact": -w_norm - (c1 - c0)}
+    rest = sum(out[k] for k in ("kinetic", "potential", "friction", "viscous", "impact"))
+    out["residual"] = w_in - rest
+    scale = max(abs(w_in), abs(out["friction"]) + abs(out["kinetic"]) + abs(out["potential"]),
+                1e-30)
+    out["relative_residual"] = out["residual"] / scale
+    return out
 
 
 def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead, idx,
-          ub0, output_dt, motion, setup_s, solve_s, wall, nstep, m, stiffness):
+          ub0, output_dt, motion, setup_s, solve_s, wall, nstep, m, stiffness, energy=None):
     names = tuple(b.name for b in structure.bearings)
     nb = len(names)
     if acc.samples:
@@ -560,9 +652,9 @@ def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, 
         f_mu=np.stack([cat["f_mu"][:, 0], zeros, zeros], axis=1),
         f_pend=np.stack([cat["fp"][:, 0], zeros], axis=1),
         V=np.stack([Vsum, zeros], axis=1), phase=cat["phase"][:, 0].copy(), peaks=peaks,
-        energy={k: float("nan") for k in ("input", "kinetic", "potential", "friction",
-                                          "viscous", "impact", "residual",
-                                          "relative_residual")},
+        energy=energy if energy is not None else {
+            k: float("nan") for k in ("input", "kinetic", "potential", "friction", "viscous",
+                                      "impact", "residual", "relative_residual")},
         status=status, message=message, engine="mujoco", case="frame-mujoco", params=params,
         warnings=list(warnings), wall_s=wall, events=[{**e} for e in events])
     return FrameResult(
