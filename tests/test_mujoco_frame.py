@@ -238,7 +238,7 @@ def test_pacoima_uplift_against_the_reference(name, pacoima_runs):
     # Pacoima x+z lifts the outer bearings (and, without foundation beams, the inner one
     # briefly). Issue 10: uplift time per bearing 10 %, impact N (the bearing's N max, reached
     # at a landing) 15 % (measured: 0.7 % and 0.4 %); every bearing that flies in one flies in
-    # the other, with as many liftoffs
+    # the other, with the same sequence of liftoffs and impacts
     r, q = pacoima_runs[name]
     assert r.success and q.success, r.result.message
     for a, b in zip(r.bearings, q.bearings):
@@ -246,9 +246,16 @@ def test_pacoima_uplift_against_the_reference(name, pacoima_runs):
         if b["uplift_s"] > 0:
             assert _rel(a["uplift_s"], b["uplift_s"]) < 0.10, a["name"]
             assert _rel(a["N_max_over_W"], b["N_max_over_W"]) < 0.15, a["name"]
-        n_mj = sum(e["kind"] == "liftoff" and e["bearing"] == a["name"] for e in r.events)
-        n_ref = sum(e["kind"] == "liftoff" and e["bearing"] == a["name"] for e in q.events)
-        assert n_mj == n_ref, a["name"]
+        fl_mj = [e for e in r.events if e["bearing"] == a["name"]
+                 and e["kind"] in ("liftoff", "impact")]
+        fl_ref = [e for e in q.events if e["bearing"] == a["name"]
+                  and e["kind"] in ("liftoff", "impact")]
+        assert [e["kind"] for e in fl_mj] == [e["kind"] for e in fl_ref], a["name"]
+        # located liftoffs and impacts: within 5 steps of the reference's (measured <= 2.8
+        # steps: 2.8 ms fb at 1 ms, 0.54 ms nofb at 0.25 ms)
+        h = r.result.params["mujoco_timestep"]
+        for x, y in zip(fl_mj, fl_ref):
+            assert x["t"] == pytest.approx(y["t"], abs=5 * h), (a["name"], y)
     assert r.bearings[0]["uplift_s"] > 0 and r.bearings[2]["uplift_s"] > 0
 
 
