@@ -36,17 +36,19 @@ M-orthonormal modes with circular frequencies omega_k. Then exactly
     K_c = sum_k omega_k^2 g_k g_k^T + sum_j lambda_j e_j e_j^T,
     C   = sum_k 2 xi omega_k g_k g_k^T,
 
-with ``eta_k = g_k . q`` (``g_k = M (0 on b; ... )``: ``g_k,f = M_ff phi_k``,
-``g_k,b = -Psi^T M_ff phi_k``) and ``(lambda_j, e_j)`` the non-zero eigenpairs of the
-interface's condensed stiffness ``K_bb + K_bf Psi`` (its three zero eigenvalues are the rigid
-motions in the plane). A fixed tendon of length ``L = g . q`` with stiffness k and damping c
-exerts ``-(k L + c L') g`` on the joints: one tendon per mode (stiffness omega_k^2, damping
-2 xi omega_k) and one per interface eigenvector (stiffness lambda_j, no damping) reproduce K_c
-and the reference's constant modal damping on held bearings (none on the rigid-body motion)
-exactly; each tendon's coefficients are scaled to a largest of 1 (its length in metres, the
-stiffness rescaled). Joint springs could not: K_c is dense. Nothing is cut, so the
-representation costs no accuracy; what it costs is time: MuJoCo applies passive forces
-explicitly, so the step must resolve the stiffest mode (:func:`stable_timestep`).
+with ``eta_k = g_k . q`` (``g_k,f = M_ff phi_k``, ``g_k,b = -Psi^T M_ff phi_k``: the modal
+coordinate of the motion relative to the interface's static shape) and ``(lambda_j, e_j)`` the
+non-zero eigenpairs of the interface's condensed stiffness ``K_bb + K_bf Psi`` (its three zero
+eigenvalues are the rigid motions in the plane). A fixed tendon of length ``L = g . q`` with
+stiffness k and damping c exerts ``-(k L + c L') g`` on the joints: one tendon per mode
+(stiffness omega_k^2, damping 2 xi omega_k) and one per interface eigenvector (stiffness
+lambda_j, no damping) reproduce K_c and the reference's constant modal damping on held bearings
+(none on the rigid-body motion) exactly; each tendon's coefficients are scaled to a largest of
+1 (its length in metres, the stiffness rescaled). Joint springs could not: K_c is dense.
+Nothing is cut, so the representation costs no accuracy; what it costs is time: MuJoCo applies
+passive forces explicitly, so the step must resolve the stiffest mode
+(:func:`stable_timestep`); the run can apply the same forces from its stepping kernel instead
+(``stiffness="kernel"``, 1.7x faster).
 
 **Dishes and contact**, per bearing as in the single-storey model (:mod:`.model`): the exact
 sphere as its tangent plane ``dish_<b>`` on a mocap body moved before every step, one explicit
