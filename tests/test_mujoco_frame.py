@@ -278,3 +278,13 @@ def test_leaving_the_dish_is_a_failed_run():
     r = fr.simulate_frame(s, gm.pulse("x", 1.0, 3.0, duration=4.0), stiffness="kernel")
     assert not r.success and "capacity" in r.result.message
     assert math.isnan(r.result.peaks["ub_max_m"]) and r.result.warnings[-1] == r.result.message
+
+
+def test_y_input_is_ignored_with_a_warning_and_ub0_is_checked():
+    s = fm.load_frame("frame4-fb")
+    m = gm.load_record("corralitos", components="xyz").with_duration(0.5)
+    r = fr.simulate_frame(s, m, stiffness="kernel")
+    assert r.success and any("y component" in w for w in r.result.warnings)
+    assert r.result.params["mujoco_friction_y_max_N"] == 0.0  # nothing drives y
+    with pytest.raises(ParameterError, match="capacity"):
+        fr.simulate_frame(s, gm.free(0.1), ub0=0.7)
