@@ -1,0 +1,22 @@
+<mujoco model="frame4-fb scene">
+  <compiler angle="radian"/>
+
+  <visual>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.6 0.6 0.6"/>
+    <map force="0.00695024"/>
+    <scale forcewidth="0.08" contactwidth="0.05" contactheight="0.01"/>
+  </visual>
+
+  <asset>
+    <texture type="2d" colorspace="auto" name="grid" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" width="300" height="300"/>
+    <material name="grid" texture="grid" texrepeat="5 5" reflectance="0.2"/>
+  </asset>
+
+  <include file="frame4-fb.xml"/>
+
+  <worldbody>
+    <geom name="floor" size="0 0 0.05" pos="5 0 -0.25" type="plane" contype="0" conaffinity="0" material="grid"/>
+    <camera name="front" quat="0.707107 0.707107 0 0" pos="5 -27.192 6.18"/>
+    <light pos="5 -6.18 24.72" dir="0 0.242536 -0.970143"/>
+  </worldbody>
+</mujoco>
