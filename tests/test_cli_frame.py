@@ -71,3 +71,22 @@ def test_run_keys_tell_frames_apart():
             for n in ("frame4-fb", "frame4-nofb")}
     keys.add(RunSpec(motion=MotionSpec(record="free")).key())
     assert len(keys) == 3
+
+
+def test_mujoco_runs_a_frame_and_compare_holds_it_bearing_by_bearing(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "cmp"
+    rc = main(["compare", "--structure", "frame4-fb", "--record", "corralitos",
+               "--components", "xz", "--duration", "6", "--out", str(out)])
+    assert rc == 0
+    metrics = json.loads((out / "compare.json").read_text())
+    assert [b["name"] for b in metrics["bearings"]] == ["1", "2", "3"]
+    # MuJoCo against the reference's lumped-mass model: the tolerances without uplift
+    # (peak isolator deformation 2 %, base shear 3 %, N max per bearing 5 %)
+    assert abs(metrics["quantities"]["ub"]["peak_error"]) < 0.02
+    assert abs(metrics["quantities"]["V"]["peak_error"]) < 0.03
+    assert all(abs(b["N_max_error"]) < 0.05 for b in metrics["bearings"])
+    for engine in ("mujoco", "reference"):
+        s = json.loads((out / engine / "summary.json").read_text())
+        assert s["structure"] == "frame4-fb" and len(s["bearings"]) == 3
+    assert "| bearing |" in (out / "report.md").read_text()

@@ -80,10 +80,17 @@ def test_validate_prints_table_and_exit_code_follows_checks(tmp_path, monkeypatc
 
 
 def test_fixed_suite_has_the_issue_tolerances():
-    tol = {(c.quantity): c.tolerance for c in validate.CHECKS}
-    # issue 4, point 3: never widened
-    assert tol == {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05,
-                   "uplift_time": 0.10, "impact_N": 0.15}
+    by_kind = {}
+    for c in validate.CHECKS:
+        kind = next(s.against for s in validate.SCENARIOS if s.name == c.scenario)
+        by_kind.setdefault(kind, {})[c.quantity] = c.tolerance
+    # issue 4, point 3, and issue 10 for the frame: never widened
+    assert by_kind == {
+        "IV": {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.03, "ub_nrmse": 0.05},
+        "physical": {"uplift_time": 0.10, "impact_N": 0.15},
+        "frame": {"ub_peak": 0.02, "V_peak": 0.03, "N_max": 0.05},
+        "frame uplift": {"uplift_time": 0.10, "impact_N": 0.15},
+    }
 
 
 def test_paper_case_errors_table():

@@ -100,8 +100,9 @@ def parse_pairs(items: list[str], *, flag: str) -> dict[str, list[str]]:
     return out
 
 
-def settings_from_args(args: argparse.Namespace, engine: str):
-    """The engine's settings from its ``--<engine> KEY=VALUE`` options (None: defaults)."""
+def settings_from_args(args: argparse.Namespace, engine: str, structure=None):
+    """The engine's settings from its ``--<engine> KEY=VALUE`` options, as changes to the
+    settings it runs ``structure`` with by default (None: no option given)."""
     items = getattr(args, f"settings_{engine}", None) or []
     if not items:
         return None
@@ -110,8 +111,9 @@ def settings_from_args(args: argparse.Namespace, engine: str):
     if many:
         raise InputError(f"--{engine}: one value per setting in a single run, got "
                          f"{many[0]}={','.join(pairs[many[0]])}", argument=many[0])
-    settings_type = engines.get(engine).settings_type()
-    return replace_from_strings(settings_type(), {k: v[0] for k, v in pairs.items()},
+    base = (engines.default_settings(engine, structure) if structure is not None
+            else engines.get(engine).settings_type()())
+    return replace_from_strings(base, {k: v[0] for k, v in pairs.items()},
                                 where=f"--{engine}")
 
 
@@ -149,7 +151,7 @@ def run_from_args(args: argparse.Namespace, *, engine: str | None = None,
                              f"single-storey system takes {', '.join(eng.cases())}",
                              argument="case", value=case)
     return RunSpec(structure=structure, motion=motion, engine=engine, case=case,
-                   settings=settings_from_args(args, engine), ub0=args.ub0,
+                   settings=settings_from_args(args, engine, structure), ub0=args.ub0,
                    output_dt=args.output_dt)
 
 

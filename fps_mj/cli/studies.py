@@ -34,12 +34,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     mj, ref, metrics = run_compare(run, against=args.against,
                                    reference_settings=ref_settings)
     report = write_compare(mj, ref, metrics, run, args.out)
-    failed = [(n, r) for n, r in (("mujoco", mj), ("reference", ref)) if not r.success]
+    failed = [(n, engines.main_result(r)) for n, r in (("mujoco", mj), ("reference", ref))
+              if not r.success]
     for n, r in failed:
         print(f"fps-mj compare: {n} run failed: {r.message}", file=sys.stderr)
     if failed:
         return 2
     q = metrics["quantities"]
+    if "bearings" in metrics:
+        print("  ".join(f"bearing {b['name']}: ub {100 * b['ub_peak_error']:+.2f}%, N max "
+                        f"{100 * b['N_max_error']:+.2f}%" for b in metrics["bearings"])
+              + f"; V {100 * q['V']['peak_error']:+.2f}% -> {report}")
+        return 0
     print("  ".join(f"{k}: {100 * v['peak_error']:+.1f}% (nrmse {100 * v['nrmse']:.1f}%)"
                     for k, v in q.items()) + f" -> {report}")
     return 0

@@ -77,6 +77,19 @@ def _mujoco_run(run: RunSpec, motion) -> SimulationResult:
                     settings=run.settings)
 
 
+def _mujoco_frame_settings_default(structure):
+    from .mujoco.frame_model import frame_settings
+
+    return frame_settings(structure)
+
+
+def _mujoco_frame_run(run: RunSpec, motion):
+    from .mujoco.frame_run import simulate_frame
+
+    return simulate_frame(run.structure, motion, ub0=run.ub0, output_dt=run.output_dt,
+                          settings=run.settings)
+
+
 def _mujoco_warm() -> None:
     from fps_mj.core import ground_motion
     from fps_mj.core.structure import Structure
@@ -111,6 +124,10 @@ class Engine:
         (its ``result`` the shared :class:`SimulationResult`). None: the engine has no frame
         model.
     frame_default_case : str or None
+    frame_default_settings : callable or None
+        ``frame_default_settings(structure)``: the settings a frame runs with by default, where
+        they depend on it (MuJoCo: a time step within the frame's stability limit); None: the
+        settings type's defaults.
     """
 
     name: str
@@ -125,6 +142,7 @@ class Engine:
     frame_cases: Callable[[], tuple] | None = None
     frame_default_case: str | None = None
     frame_run: Callable | None = None
+    frame_default_settings: Callable | None = None
 
     @property
     def supports_frames(self) -> bool:
@@ -141,7 +159,8 @@ ENGINES: dict[str, Engine] = {e.name: e for e in (
            _reference_settings, _reference_cases, "IV", None, _reference_run, _reference_warm,
            _reference_frame_settings, _reference_frame_cases, "exact", _reference_frame_run),
     Engine("mujoco", "MuJoCo's soft contact", _mujoco_settings, lambda: (), None, "mujoco",
-           _mujoco_run, _mujoco_warm),
+           _mujoco_run, _mujoco_warm, _mujoco_settings, lambda: (), None, _mujoco_frame_run,
+           _mujoco_frame_settings_default),
 )}
 
 
@@ -189,12 +208,23 @@ def resolve(run: RunSpec) -> RunSpec:
     else:
         case = None
     settings_type = engine.frame_settings_type() if frame else engine.settings_type()
-    settings = run.settings if run.settings is not None else settings_type()
+    settings = run.settings if run.settings is not None else default_settings(
+        run.engine, run.structure)
     if not isinstance(settings, settings_type):
         raise InputError(f"settings of engine {run.engine!r} must be {settings_type.__name__}, "
                          f"got {type(settings).__name__}", argument="settings",
                          value=type(settings).__name__)
     return dataclasses.replace(run, case=case, settings=settings)
+
+
+def default_settings(engine: str, structure):
+    """The settings ``engine`` runs ``structure`` with when none are given."""
+    eng = get(engine)
+    if is_frame(structure):
+        if eng.frame_default_settings is not None:
+            return eng.frame_default_settings(structure)
+        return eng.frame_settings_type()()
+    return eng.settings_type()()
 
 
 def case_label(run: RunSpec) -> str:

@@ -217,6 +217,55 @@ def write_report(mj: SimulationResult, ref: SimulationResult, structure: Structu
     atomic_write_text(out / "report.md", "\n".join(lines))
 
 
+def _rel(a: float, b: float) -> float:
+    return (a - b) / b if b != 0 else (0.0 if a == 0 else math.inf)
+
+
+def compare_frames(mj, ref) -> dict:
+    """MuJoCo against the reference, bearing by bearing, for a frame on several bearings.
+
+    Parameters
+    ----------
+    mj, ref : FrameResult
+        The two engines' runs of the same frame and motion (the reference with lumped mass,
+        the mass MuJoCo's bodies carry).
+
+    Returns
+    -------
+    dict
+        ``quantities``: global peaks (``ub`` the largest isolator deformation over the
+        bearings [m], ``V`` the base shear [N], ``column_shear`` the largest column base shear
+        [N]) with ``mujoco_peak``, ``reference_peak`` and ``peak_error``; ``bearings``: per
+        bearing its name, ``ub_peak_error``, ``N_max_error``, ``uplift_s`` of each engine and
+        ``uplift_error`` (None when the reference does not lift off), and the NRMSE of its
+        ``ub_x`` and ``N`` histories (over the reference's peak).
+    """
+    def glob(name, a, b):
+        return {"mujoco_peak": a, "reference_peak": b, "peak_error": _rel(a, b)}
+
+    q = {
+        "ub": glob("ub", mj.result.peaks["ub_max_m"], ref.result.peaks["ub_max_m"]),
+        "V": glob("V", mj.peaks["base_shear_max_N"], ref.peaks["base_shear_max_N"]),
+        "column_shear": glob("column_shear", mj.peaks["column_shear_max_N"],
+                             ref.peaks["column_shear_max_N"]),
+    }
+    n = min(len(mj.result.t), len(ref.result.t))
+    bearings = []
+    for k, (bm, br) in enumerate(zip(mj.bearings, ref.bearings)):
+        row = {"name": br["name"],
+               "ub_peak_error": _rel(bm["ub_max_m"], br["ub_max_m"]),
+               "N_max_error": _rel(bm["N_max_over_W"], br["N_max_over_W"]),
+               "mujoco_uplift_s": bm["uplift_s"], "reference_uplift_s": br["uplift_s"],
+               "uplift_error": _rel(bm["uplift_s"], br["uplift_s"])
+               if br["uplift_s"] > 0 else None}
+        for name, a, b in (("ub_x", mj.ub_x, ref.ub_x), ("N", mj.N, ref.N)):
+            d = a[:n, k] - b[:n, k]
+            peak = float(np.max(np.abs(b[:n, k]))) if n else 0.0
+            row[f"{name}_nrmse"] = float(np.sqrt(np.mean(d**2))) / peak if peak else 0.0
+        bearings.append(row)
+    return {"quantities": q, "bearings": bearings}
+
+
 def run_compare(run: RunSpec, *, against: str = "IV", motion=None,
                 reference_settings=None):
     """Run MuJoCo and the reference case ``against`` on the scenario of ``run``.
@@ -237,11 +286,22 @@ def run_compare(run: RunSpec, *, against: str = "IV", motion=None,
     -------
     (mujoco_result, reference_result, metrics)
     """
+    if motion is None:
+        motion = run.motion.load()
+    if engines.is_frame(run.structure):
+        # a frame: the reference's exact model with lumped mass, the mass MuJoCo's bodies carry
+        from reference_solver.settings import FrameSettings
+
+        mj_settings = run.settings if run.engine == "mujoco" else None
+        ref_settings = dataclasses.replace(reference_settings or FrameSettings(), mass="lumped")
+        mj = engines.simulate(dataclasses.replace(run, engine="mujoco", case=None,
+                                                  settings=mj_settings), motion)
+        ref = engines.simulate(dataclasses.replace(run, engine="reference", case="exact",
+                                                   settings=ref_settings), motion)
+        return mj, ref, compare_frames(mj, ref)
     if against not in AGAINST:
         raise InputError(f"against must be {' or '.join(AGAINST)}, got {against!r}",
                          argument="against", value=against)
-    if motion is None:
-        motion = run.motion.load()
     mj_settings = run.settings if run.engine == "mujoco" else None
     mj_run = dataclasses.replace(run, engine="mujoco", case=None, settings=mj_settings)
     ref_run = dataclasses.replace(run, engine="reference", case=against,
@@ -259,6 +319,31 @@ def write_compare(mj, ref, metrics, run: RunSpec, out_dir) -> Path:
     write_result(mj, out / "mujoco", record=rec, components=comp)
     write_result(ref, out / "reference", record=rec, components=comp)
     atomic_write_text(out / "compare.json", json.dumps(metrics, indent=2) + "\n")
+    if engines.is_frame(run.structure):
+        atomic_write_text(out / "report.md", _frame_report(metrics, run))
+        return out / "report.md"
     scenario = f"record {rec}, components {comp}; {run.structure.describe()}"
     write_report(mj, ref, run.structure, metrics, out, scenario=scenario)
     return out / "report.md"
+
+
+def _frame_report(metrics: dict, run: RunSpec) -> str:
+    """``report.md`` of a frame: the global peaks and the table per bearing."""
+    def pct(v):
+        return ("—" if v is None else f"{100 * v:+.2f} %")
+    lines = [f"# MuJoCo against the reference: {run.structure.name}, record "
+             f"{run.motion.name} ({run.motion.components})", "",
+             "The reference runs the exact model with lumped mass, the mass MuJoCo's bodies "
+             "carry. Errors are (MuJoCo − reference)/reference.", "",
+             "| quantity | MuJoCo | reference | error |", "|---|---|---|---|"]
+    for name, q in metrics["quantities"].items():
+        lines.append(f"| {name} | {q['mujoco_peak']:.6g} | {q['reference_peak']:.6g} | "
+                     f"{pct(q['peak_error'])} |")
+    lines += ["", "| bearing | ub peak | N max | uplift MuJoCo / reference [s] | uplift | "
+              "NRMSE ub_x | NRMSE N |", "|---|---|---|---|---|---|---|"]
+    for b in metrics["bearings"]:
+        lines.append(f"| {b['name']} | {pct(b['ub_peak_error'])} | {pct(b['N_max_error'])} | "
+                     f"{b['mujoco_uplift_s']:.4f} / {b['reference_uplift_s']:.4f} | "
+                     f"{pct(b['uplift_error'])} | {100 * b['ub_x_nrmse']:.2f} % | "
+                     f"{100 * b['N_nrmse']:.2f} % |")
+    return "\n".join(lines) + "\n"

@@ -18,6 +18,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+from fps_mj import engines
 from fps_mj.core.results import atomic_write_text
 from fps_mj.core.runspec import MotionSpec, RunSpec
 from fps_mj.core.structure import Structure
@@ -61,27 +62,66 @@ _IMPULSE = dict(record="pulse", duration=6.0, pulse_axis="x", pulse_amp=1.0,
                 pulse_period=0.5)
 _UPLIFT_PULSE = dict(record="pulse", duration=2.5, pulse_axis="z", pulse_amp=1.5,
                      pulse_period=0.5)
+def frame_scenario(name: str, frame: str, against: str, **motion) -> Scenario:
+    """A scenario of the paper's four-storey frame (``frame4-fb``/``frame4-nofb``), MuJoCo held
+    against the reference's exact model with lumped mass (the mass MuJoCo's bodies carry)."""
+    from fps_mj.core.frame import load_frame
+
+    return Scenario(name, RunSpec(structure=load_frame(frame), motion=MotionSpec(**motion),
+                                  engine="mujoco"), against)
+
+
 SCENARIOS = (
     scenario("impulse, T0 0.5 s", Structure(), "IV", **_IMPULSE),
     scenario("impulse, rigid", Structure(T0=0.0), "IV", **_IMPULSE),
     scenario("corralitos xyz, T0 0.5 s", Structure(), "IV", record="corralitos"),
     scenario("uplift pulse, rigid", Structure(T0=0.0), "physical", **_UPLIFT_PULSE),
     scenario("uplift pulse, T0 0.5 s", Structure(), "physical", **_UPLIFT_PULSE),
+    # the four-storey frame on three bearings (issue 10): Corralitos without uplift, Pacoima
+    # lifts the outer bearings off
+    frame_scenario("frame4-fb, corralitos xz", "frame4-fb", "frame", record="corralitos",
+                   components="xz"),
+    frame_scenario("frame4-nofb, corralitos xz", "frame4-nofb", "frame", record="corralitos",
+                   components="xz"),
+    frame_scenario("frame4-fb, pacoima xz", "frame4-fb", "frame uplift", record="pacoima",
+                   components="xz"),
+    frame_scenario("frame4-nofb, pacoima xz", "frame4-nofb", "frame uplift",
+                   record="pacoima", components="xz"),
 )
 
 _NO_UPLIFT = (("ub_peak", 0.02), ("V_peak", 0.03), ("N_max", 0.03), ("ub_nrmse", 0.05))
 _UPLIFT = (("uplift_time", 0.10), ("impact_N", 0.15))
+#: The frame's (issue 10): peak isolator deformation 2 %, base shear 3 %, N max per bearing
+#: 5 % without uplift; uplift time per bearing 10 %, impact N 15 % with it.
+_FRAME = (("ub_peak", 0.02), ("V_peak", 0.03), ("N_max", 0.05))
+_FRAME_UPLIFT = (("uplift_time", 0.10), ("impact_N", 0.15))
+_CHECKS_OF = {"IV": _NO_UPLIFT, "physical": _UPLIFT, "frame": _FRAME,
+              "frame uplift": _FRAME_UPLIFT}
 
 CHECKS = tuple(
     Check(s.name, q, tol)
     for s in SCENARIOS
-    for q, tol in (_NO_UPLIFT if s.against == "IV" else _UPLIFT)
+    for q, tol in _CHECKS_OF[s.against]
 )
 
 
 def _error(quantity: str, mj, ref, metrics) -> float:
     """The signed error of one check (a fraction); NRMSE is positive by definition."""
     q = metrics["quantities"]
+    if "bearings" in metrics:  # a frame: the worst bearing
+        def worst(values):
+            values = [v for v in values if v is not None]
+            return max(values, key=abs) if values else float("inf")
+
+        if quantity == "ub_peak":
+            return q["ub"]["peak_error"]
+        if quantity == "V_peak":
+            return q["V"]["peak_error"]
+        if quantity in ("N_max", "impact_N"):
+            return worst(b["N_max_error"] for b in metrics["bearings"])
+        if quantity == "uplift_time":
+            return worst(b["uplift_error"] for b in metrics["bearings"])
+        raise KeyError(f"unknown frame check quantity {quantity!r}")
     if quantity == "ub_peak":
         return q["ub"]["peak_error"]
     if quantity == "V_peak":
@@ -124,6 +164,7 @@ def run_validation(checks=None, scenarios=None, *, progress=None) -> list[dict]:
         if progress:
             progress(name)
         mj, ref, metrics = run_compare(s.run, against=s.against)
+        mj_main, ref_main = engines.main_result(mj), engines.main_result(ref)
         for c in (c for c in checks if c.scenario == name):
             ok_runs = mj.success and ref.success
             err = _error(c.quantity, mj, ref, metrics) if ok_runs else float("nan")
@@ -131,17 +172,19 @@ def run_validation(checks=None, scenarios=None, *, progress=None) -> list[dict]:
                 "scenario": name, "against": s.against, "quantity": c.quantity,
                 "error": err, "tolerance": c.tolerance,
                 "passed": bool(ok_runs and abs(err) <= c.tolerance),
-                "mujoco_wall_s": mj.wall_s,
-                "message": "" if ok_runs else f"mujoco: {mj.message}; reference: {ref.message}",
+                "mujoco_wall_s": mj_main.wall_s,
+                "message": "" if ok_runs else (f"mujoco: {mj_main.message}; reference: "
+                                               f"{ref_main.message}"),
             })
     return rows
 
 
 def format_table(rows: list[dict]) -> str:
-    head = f"{'scenario':28s} {'vs':9s} {'quantity':12s} {'error':>9s} {'tolerance':>9s}  result"
+    head = (f"{'scenario':28s} {'vs':12s} {'quantity':12s} {'error':>9s} {'tolerance':>9s}  "
+            f"result")
     lines = [head, "-" * len(head)]
     for r in rows:
-        lines.append(f"{r['scenario']:28s} {r['against']:9s} {r['quantity']:12s} "
+        lines.append(f"{r['scenario']:28s} {r['against']:12s} {r['quantity']:12s} "
                      f"{100 * r['error']:+8.2f}% {100 * r['tolerance']:8.1f}%  "
                      f"{'PASS' if r['passed'] else 'FAIL'}"
                      + (f"  ({r['message']})" if r["message"] else ""))

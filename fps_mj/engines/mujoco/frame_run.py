@@ -611,8 +611,12 @@ def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, 
         "N_max_over_W": extra["N_max_over_W"],
         "N_min_over_W": min(b["N_min_over_W"] for b in bearings),
         "uplift_s": extra["uplift_s"],
+        # the frame's bearings have no restrainer ring (docs/physics.md §9)
+        "rim_force_max_over_W": 0.0,
+        "rim_s": 0.0,
     }
-    assert set(peaks) == set(PEAK_KEYS)
+    if set(peaks) != set(PEAK_KEYS):  # pragma: no cover - a programming error
+        raise RuntimeError(f"frame peaks {sorted(peaks)} differ from PEAK_KEYS")
     if not ok:
         peaks = {k: float("nan") for k in peaks}
         extra = {k: float("nan") for k in extra}
