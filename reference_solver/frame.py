@@ -311,8 +311,10 @@ class FrameResult:
 
     @property
     def structure_name(self) -> str:
-        """The frame's name (its description's ``name``)."""
-        return self.reduced.frame.structure.name
+        """The frame's name (its description's ``name``, as ``params["structure"]``)."""
+        if self.reduced is not None:
+            return self.reduced.frame.structure.name
+        return self.result.params.get("structure")
 
     def columns(self) -> dict:
         """The per-bearing, per-floor and per-column time histories by name:
