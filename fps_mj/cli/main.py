@@ -16,7 +16,7 @@ from pathlib import Path
 
 from fps_mj.core.errors import InputError
 
-from . import options, studies, viz
+from . import options
 
 
 class CLIError(InputError):
@@ -67,16 +67,35 @@ def _add_simulate(sub) -> None:
     p.set_defaults(func=_cmd_simulate)
 
 
-#: subcommand -> the function that adds its parser (each imports its study only when run)
+def _studies(name: str):
+    def add(sub) -> None:
+        from . import studies
+
+        getattr(studies, f"add_{name}")(sub)
+
+    return add
+
+
+def _viz(name: str):
+    def add(sub) -> None:
+        from . import viz
+
+        getattr(viz, f"add_{name}")(sub)
+
+    return add
+
+
+#: subcommand -> the function that adds its parser (the parser modules are imported only for
+#: the subcommand that runs, and each command imports its study only when it runs)
 _SUBCOMMANDS = {
     "simulate": _add_simulate,
-    "compare": studies.add_compare,
-    "validate": studies.add_validate,
-    "paper": studies.add_paper,
-    "sweep": studies.add_sweep,
-    "view": viz.add_view,
-    "demo": viz.add_demo,
-    "mjviewer": viz.add_mjviewer,
+    "compare": _studies("compare"),
+    "validate": _studies("validate"),
+    "paper": _studies("paper"),
+    "sweep": _studies("sweep"),
+    "view": _viz("view"),
+    "demo": _viz("demo"),
+    "mjviewer": _viz("mjviewer"),
 }
 
 
