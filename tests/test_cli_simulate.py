@@ -128,3 +128,19 @@ def test_importing_the_engines_changes_no_environment():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "True"
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
+def test_result_files_get_the_mode_the_umask_gives(tmp_path, umask):
+    # other users and tools on a shared machine read the results as they read any new file
+    import os
+    import stat
+
+    old = os.umask(umask)
+    try:
+        assert main(["simulate", "--record", "free", "--duration", "0.5", "--out",
+                     str(tmp_path)]) == 0
+    finally:
+        os.umask(old)
+    for name in ("timeseries.csv", "summary.json"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o666 & ~umask

@@ -7,18 +7,11 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from fps_mj.core.results import SimulationResult
+from fps_mj.core.results import SimulationResult, new_file_mode
 from fps_mj.core.structure import Structure
 
 from .blueprint import build_blueprint
 from .recording import Contents, VizError, contents, log_runs, new_recording, run_label, run_name
-
-
-def new_file_mode() -> int:
-    """The permission bits the process's umask gives a new file: ``0o666 & ~umask``."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
 
 
 def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure,

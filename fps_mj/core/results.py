@@ -152,8 +152,27 @@ class SimulationResult:
         return [PHASE_LABELS[p] for p in self.phase]
 
 
+def new_file_mode() -> int:
+    """The permission bits the process's umask gives a new file: ``0o666 & ~umask`` (read from
+    ``/proc/self/status`` where it is, so that the umask is never changed, even for an
+    instant; else set and restored)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return 0o666 & ~int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` atomically: a temporary file in the same folder, then rename."""
+    """Write ``text`` to ``path`` atomically: a temporary file in the same folder, then rename.
+
+    The file ends with the mode the umask gives new files (the temporary file's own, 0600,
+    would keep other users and tools from reading the results).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -161,6 +180,7 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
         with os.fdopen(fd, "w", newline="") as fh:
             fh.write(text)
             fh.flush()
+            os.fchmod(fh.fileno(), new_file_mode())
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
