@@ -99,3 +99,31 @@ def test_the_viewer_opens_and_runs_the_record_under_xvfb(tmp_path):
                           text=True, env=env, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "t = 1.00 s of 1.00 s; ok" in proc.stdout
+
+
+def test_a_frame_driven_frame_by_frame_gives_exactly_simulate_frames_outputs():
+    # the frame's live view advances the same FrameSession as simulate_frame
+    from fps_mj.core.frame import load_frame
+    from fps_mj.engines.mujoco.frame_run import simulate_frame
+
+    frame = load_frame("frame4-fb")
+    motion = ground_motion.pulse("x", 0.3, 0.8, duration=1.5)
+    ref = simulate_frame(frame, motion)
+    lr = live.LiveRun(frame, motion)
+    _drive(lr, 1 / 60)
+    res = lr.session.result()
+    assert res.success and ref.success
+    for name in ("ub_x", "ub_z", "N", "f", "phase", "floor_u", "column_shear"):
+        np.testing.assert_array_equal(getattr(res, name), getattr(ref, name), err_msg=name)
+    assert res.bearings == ref.bearings and res.peaks == ref.peaks
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run is not installed")
+def test_the_viewer_runs_a_frame_under_xvfb(tmp_path):
+    proc = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", sys.executable,
+                           "-m", "fps_mj.cli", "mjviewer", "--structure", "frame4-fb",
+                           "--record", "pulse", "--pulse-amp", "0.2", "--duration", "0.5",
+                           "--components", "xz", "--speed", "2", "--exit-at-end"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "t = 0.50 s of 0.50 s; ok" in proc.stdout

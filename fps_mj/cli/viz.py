@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import argparse
 
-from fps_mj.core.errors import InputError
-
 from . import options
 
 #: Demo names, listed here so that building the parser does not import the demos' module
@@ -78,11 +76,6 @@ def _cmd_mjviewer(args: argparse.Namespace) -> int:
     from fps_mj.engines.mujoco import live
 
     live.require_display()  # before any work: the error the user needs, at once
-    if args.structure:
-        raise InputError("--structure: the live viewer runs the single-storey model; the "
-                         "frame's MuJoCo model has no live view yet (record it with "
-                         "fps-mj view --save FILE.rrd)", argument="structure",
-                         value=args.structure)
     run = options.run_from_args(args, engine="mujoco")
     session = live.LiveRun(run.structure, run.motion.load(), ub0=run.ub0,
                            output_dt=run.output_dt, settings=run.settings, speed=args.speed)

@@ -387,6 +387,212 @@ class _Accumulator:
                 "ub_x": float((1 - w) * cur["ubx"][i, b] + w * cur["ubx"][i + 1, b])})
 
 
+class FrameSession:
+    """One MuJoCo run of a frame, advanced step by step: the loop that :func:`simulate_frame`
+    and the live viewer (:mod:`fps_mj.engines.mujoco.live`) share.
+
+    Parameters as :func:`simulate_frame`, and ``model``/``data``: a compiled model of the frame
+    to run (default the cached one; it must be ``frame_model.compile_frame(structure,
+    settings, tendons=stiffness == "tendons")``) and data of it to run in (reset here).
+    """
+
+    def __init__(self, structure: FrameStructure, motion, *, ub0: float = 0.0,
+                 output_dt: float = 0.005, settings: MujocoSettings | None = None,
+                 stiffness: str = "tendons", model: mujoco.MjModel | None = None,
+                 data: mujoco.MjData | None = None):
+        wall0 = time.perf_counter()
+        settings = fmod.frame_settings(structure, settings)
+        dofs = fmod.frame_dofs(structure)
+        h = settings.timestep
+        if h * dofs.omega_max > fmod.H_OMEGA_MAX:
+            raise ParameterError(
+                f"timestep {h!r} s is too long for the frame's stiffest mode "
+                f"({dofs.omega_max / 2 / math.pi:.0f} Hz on the gap springs): h omega_max = "
+                f"{h * dofs.omega_max:.2f} > {fmod.H_OMEGA_MAX} (explicit stability and accuracy; "
+                f"default {fmod.stable_timestep(structure)!r} s)", argument="timestep", value=h)
+        every = int(round(output_dt / h))
+        if every < 1 or abs(every * h - output_dt) > 1e-9 * output_dt:
+            raise ParameterError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
+                                 f"timestep ({h!r} s)", argument="output_dt", value=output_dt)
+        plan = settings.plan_radius if settings.plan_radius is not None else \
+            0.8 * min(b.R for b in structure.bearings)
+        Rmin = min(b.R for b in structure.bearings)
+        capacity = (plan - RIM_MARGIN) * Rmin / (Rmin + settings.slider_radius)
+        if not (isinstance(ub0, (int, float)) and math.isfinite(ub0) and abs(ub0) < capacity):
+            raise ParameterError(f"ub0 must be finite and within the dish capacity "
+                                 f"{capacity:.3f} m, got {ub0!r}", argument="ub0", value=ub0)
+        warnings = []
+        accel = np.asarray(motion.accel, dtype=float)
+        if np.any(accel[:, 1] != 0.0):
+            warnings.append("the y component of the ground motion is ignored: the frame is planar "
+                            "(x-z)")
+        if stiffness not in STIFFNESS:
+            raise ParameterError(f"stiffness must be one of {', '.join(STIFFNESS)}, got "
+                                 f"{stiffness!r}", argument="stiffness", value=stiffness)
+        m = compiled_frame(structure, settings, stiffness == "tendons") if model is None \
+            else model
+        if data is None:
+            data = mujoco.MjData(m)
+        else:
+            mujoco.mj_resetData(m, data)
+        d = data
+        idx = FrameIndex(m, structure)
+        linear = None if stiffness == "tendons" else (dofs.Kc, dofs.Cc, idx.q, idx.v)
+        stepper = MultiTangentStepper(m, d, idx.bq, idx.mocap, idx.centre, idx.zc, idx.radius,
+                                      linear)
+        initial_state(m, d, structure, idx, stepper, float(ub0))
+        col_names, scol, dead, sdrift = column_rows(dofs)
+        names = tuple(b.name for b in structure.bearings)
+        nb = len(names)
+        acc = _Accumulator(nb, len(col_names), h, settings.stick_speed, names)
+        state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mass = m.body_mass.copy()
+        nstep = int(math.floor(motion.duration / h + 1e-9))
+        status, message = Status.SUCCESS, "ok"
+        # energy: the work of the forces over the steps and the mechanical energy at both ends
+        e0 = _mechanical_energy(state, idx, m, dofs, structure)
+        works = np.zeros(4)  # input, friction, normal, viscous [J]
+        rows0, slot, fields = idx.sensors[0]
+        wargs = (m.nq, idx.v, np.array([0 if j.endswith("_x") else 2 for j in dofs.joints]),
+                 np.ascontiguousarray(dofs.mass), np.ascontiguousarray(dofs.Cc), idx.bv,
+                 np.array([r.start for r, _, _ in idx.sensors], dtype=np.int64), slot,
+                 (rows0.stop - rows0.start) // slot, fields["force"].start, fields["normal"].start,
+                 fields["tangent"].start)
+        setup_s = time.perf_counter() - wall0
+        t_solve0 = time.perf_counter()
+        k0 = 0
+        bad = warning_message(d)
+        if bad:
+            status, message = Status.FAILED, f"MuJoCo warned in the initial state: {bad}"
+            nstep = 0
+
+        self.__dict__.update(
+            structure=structure, motion=motion, ub0=ub0, output_dt=output_dt,
+            settings=settings, stiffness=stiffness, wall0=wall0, dofs=dofs, h=h, dt=h,
+            every=every, capacity=capacity, warnings=warnings, model=m, data=d, index=idx,
+            stepper=stepper, col_names=col_names, scol=scol, dead=dead, sdrift=sdrift,
+            acc=acc, state=state, mass=mass, nstep=nstep, status=status, message=message,
+            e0=e0, works=works, wargs=wargs, setup_s=setup_s, t_solve0=t_solve0, k0=k0)
+
+    @property
+    def k(self) -> int:
+        """Steps taken."""
+        return self.k0
+
+    @property
+    def time(self) -> float:
+        """Simulated time reached [s]."""
+        return self.k0 * self.h
+
+    @property
+    def done(self) -> bool:
+        """True once the record is over or the run has failed."""
+        return self.k0 >= self.nstep or self.status is not Status.SUCCESS
+
+    def advance(self, n: int) -> int:
+        """Take the next ``n`` steps (fewer at the end of the record); returns the number
+        taken. A MuJoCo warning, NaN, a slider beyond its dish or too many contacts end the
+        run (``status`` FAILED, ``message``)."""
+        if self.done:
+            return 0
+        (settings, h, every, capacity, m, d, idx, stepper, acc, mass, motion, scol, sdrift,
+         wargs, works, k0) = (self.settings, self.h, self.every, self.capacity, self.model,
+                              self.data, self.index, self.stepper, self.acc, self.mass,
+                              self.motion, self.scol, self.sdrift, self.wargs, self.works,
+                              self.k0)
+        state = self.state
+        n = min(int(n), self.nstep - k0)
+        ag = motion.accel_at((k0 + np.arange(n)) * h)
+        ag[:, 1] = 0.0
+        xfrc = -mass[None, :, None] * ag[:, None, :]
+        st, sd = stepper.steps(state, xfrc)
+        st[:, 0] = (k0 + 1 + np.arange(n)) * h
+        pre = np.vstack([state[None, :], st[:-1]])
+        pre[0, 0] = k0 * h
+        finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
+        n_ok = n if finite.all() else int(np.argmin(finite))
+        bad = warning_message(d)
+        if n_ok:
+            sel = np.nonzero((np.arange(n_ok) + k0) % every == 0)[0]
+            # a short advance (the live viewer's frames) may hold no output sample
+            full = (_quantities(pre[sel], sd[sel], st[sel], ag[sel], idx, m, settings, scol,
+                                sdrift) if sel.size else None)
+            acc.add(_lean_quantities(pre[:n_ok], sd[:n_ok], idx, m, settings, scol), full)
+            _work_kernel()(np.ascontiguousarray(pre[:n_ok]), np.ascontiguousarray(st[:n_ok]),
+                           np.ascontiguousarray(sd[:n_ok]), np.ascontiguousarray(ag[:n_ok]), h,
+                           *wargs, works)
+        if bad or n_ok < n:
+            parts = [bad] if bad else []
+            if n_ok < n:
+                parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * h:.6g} s")
+            status, message = Status.FAILED, ("MuJoCo frame run diverged: " + "; ".join(parts)
+                                              + f" (timestep {h!r} s)")
+            self.status, self.message = status, message
+            return 0
+        if acc.ub.max() > capacity:
+            status, message = Status.FAILED, (
+                f"isolator displacement {acc.ub.max():.3f} m exceeds the dish capacity "
+                f"{capacity:.3f} m")
+            self.status, self.message = status, message
+            return 0
+        if acc.max_found >= 4:
+            status, message = Status.FAILED, (f"{acc.max_found} simultaneous contacts on one "
+                                              f"slider (the sensor reports 3 reliably)")
+            self.status, self.message = status, message
+            return 0
+        state = st[-1].copy()
+        k0 += n
+
+        self.state, self.k0 = state, k0
+        return n
+
+    def sync_data(self) -> None:
+        """Make ``data`` hold the state reached, the dishes placed, contacts computed."""
+        mujoco.mj_setState(self.model, self.data, self.state,
+                           mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self.stepper.place()
+        mujoco.mj_forward(self.model, self.data)
+
+    def close(self) -> None:
+        """Nothing to release (the steppers hold no resource); for the viewer's interface."""
+
+    def result(self) -> FrameResult:
+        """Close the run and return its :class:`FrameResult`."""
+        (structure, dofs, settings, acc, warnings, col_names, dead, idx, ub0, output_dt,
+         motion, setup_s, nstep, m, d, stiffness, stepper, scol, sdrift, h, every, e0,
+         works, state, status, message, wall0) = (
+            self.structure, self.dofs, self.settings, self.acc, self.warnings,
+            self.col_names, self.dead, self.index, self.ub0, self.output_dt, self.motion,
+            self.setup_s, self.nstep, self.model, self.data, self.stiffness, self.stepper,
+            self.scol, self.sdrift, self.h, self.every, self.e0, self.works, self.state,
+            self.status, self.message, self.wall0)
+        t_solve0 = self.t_solve0
+        solve_s = time.perf_counter() - t_solve0
+        if status is Status.SUCCESS and nstep % every == 0:
+            # the final state closes the series (its contact forces from a forward pass)
+            mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+            stepper.place()
+            mujoco.mj_forward(m, d)
+            agf = motion.accel_at(np.array([nstep * h]))
+            agf[:, 1] = 0.0
+            post = state.copy()
+            post[1 + m.nq:] += h * d.qacc
+            sdf = d.sensordata[None, :].copy()
+            acc.add(_lean_quantities(state[None, :], sdf, idx, m, settings, scol),
+                    _quantities(state[None, :], sdf, post[None, :], agf, idx, m, settings, scol,
+                                sdrift))
+            if warning_message(d):
+                status, message = Status.FAILED, warning_message(d)
+        energy = _energy(e0, _mechanical_energy(state, idx, m, dofs, structure), works) \
+            if status is Status.SUCCESS else None
+        return _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead,
+                     idx, ub0, output_dt, motion, setup_s, solve_s, time.perf_counter() - wall0,
+                     nstep, m, stiffness, energy)
+
+
+
+
 def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
                    output_dt: float = 0.005, settings: MujocoSettings | None = None,
                    stiffness: str = "tendons") -> FrameResult:
@@ -423,126 +629,11 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
         FAILED with the cause in the message on any MuJoCo warning, NaN, or a slider beyond its
         dish's capacity (peaks NaN, histories up to the last good sample).
     """
-    wall0 = time.perf_counter()
-    settings = fmod.frame_settings(structure, settings)
-    dofs = fmod.frame_dofs(structure)
-    h = settings.timestep
-    if h * dofs.omega_max > fmod.H_OMEGA_MAX:
-        raise ParameterError(
-            f"timestep {h!r} s is too long for the frame's stiffest mode "
-            f"({dofs.omega_max / 2 / math.pi:.0f} Hz on the gap springs): h omega_max = "
-            f"{h * dofs.omega_max:.2f} > {fmod.H_OMEGA_MAX} (explicit stability and accuracy; "
-            f"default {fmod.stable_timestep(structure)!r} s)", argument="timestep", value=h)
-    every = int(round(output_dt / h))
-    if every < 1 or abs(every * h - output_dt) > 1e-9 * output_dt:
-        raise ParameterError(f"output_dt ({output_dt!r} s) must be a whole multiple of the "
-                             f"timestep ({h!r} s)", argument="output_dt", value=output_dt)
-    plan = settings.plan_radius if settings.plan_radius is not None else \
-        0.8 * min(b.R for b in structure.bearings)
-    Rmin = min(b.R for b in structure.bearings)
-    capacity = (plan - RIM_MARGIN) * Rmin / (Rmin + settings.slider_radius)
-    if not (isinstance(ub0, (int, float)) and math.isfinite(ub0) and abs(ub0) < capacity):
-        raise ParameterError(f"ub0 must be finite and within the dish capacity "
-                             f"{capacity:.3f} m, got {ub0!r}", argument="ub0", value=ub0)
-    warnings = []
-    accel = np.asarray(motion.accel, dtype=float)
-    if np.any(accel[:, 1] != 0.0):
-        warnings.append("the y component of the ground motion is ignored: the frame is planar "
-                        "(x-z)")
-    if stiffness not in STIFFNESS:
-        raise ParameterError(f"stiffness must be one of {', '.join(STIFFNESS)}, got "
-                             f"{stiffness!r}", argument="stiffness", value=stiffness)
-    m = compiled_frame(structure, settings, stiffness == "tendons")
-    d = mujoco.MjData(m)
-    idx = FrameIndex(m, structure)
-    linear = None if stiffness == "tendons" else (dofs.Kc, dofs.Cc, idx.q, idx.v)
-    stepper = MultiTangentStepper(m, d, idx.bq, idx.mocap, idx.centre, idx.zc, idx.radius,
-                                  linear)
-    initial_state(m, d, structure, idx, stepper, float(ub0))
-    col_names, scol, dead, sdrift = column_rows(dofs)
-    names = tuple(b.name for b in structure.bearings)
-    nb = len(names)
-    acc = _Accumulator(nb, len(col_names), h, settings.stick_speed, names)
-    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    mass = m.body_mass.copy()
-    nstep = int(math.floor(motion.duration / h + 1e-9))
-    status, message = Status.SUCCESS, "ok"
-    # energy: the work of the forces over the steps and the mechanical energy at both ends
-    e0 = _mechanical_energy(state, idx, m, dofs, structure)
-    works = np.zeros(4)  # input, friction, normal, viscous [J]
-    rows0, slot, fields = idx.sensors[0]
-    wargs = (m.nq, idx.v, np.array([0 if j.endswith("_x") else 2 for j in dofs.joints]),
-             np.ascontiguousarray(dofs.mass), np.ascontiguousarray(dofs.Cc), idx.bv,
-             np.array([r.start for r, _, _ in idx.sensors], dtype=np.int64), slot,
-             (rows0.stop - rows0.start) // slot, fields["force"].start, fields["normal"].start,
-             fields["tangent"].start)
-    setup_s = time.perf_counter() - wall0
-    t_solve0 = time.perf_counter()
-    k0 = 0
-    bad = warning_message(d)
-    if bad:
-        status, message = Status.FAILED, f"MuJoCo warned in the initial state: {bad}"
-        nstep = 0
-    while k0 < nstep:
-        n = min(settings.chunk_steps, nstep - k0)
-        ag = motion.accel_at((k0 + np.arange(n)) * h)
-        ag[:, 1] = 0.0
-        xfrc = -mass[None, :, None] * ag[:, None, :]
-        st, sd = stepper.steps(state, xfrc)
-        st[:, 0] = (k0 + 1 + np.arange(n)) * h
-        pre = np.vstack([state[None, :], st[:-1]])
-        pre[0, 0] = k0 * h
-        finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
-        n_ok = n if finite.all() else int(np.argmin(finite))
-        bad = warning_message(d)
-        if n_ok:
-            sel = np.nonzero((np.arange(n_ok) + k0) % every == 0)[0]
-            acc.add(_lean_quantities(pre[:n_ok], sd[:n_ok], idx, m, settings, scol),
-                    _quantities(pre[sel], sd[sel], st[sel], ag[sel], idx, m, settings, scol,
-                                sdrift))
-            _work_kernel()(np.ascontiguousarray(pre[:n_ok]), np.ascontiguousarray(st[:n_ok]),
-                           np.ascontiguousarray(sd[:n_ok]), np.ascontiguousarray(ag[:n_ok]), h,
-                           *wargs, works)
-        if bad or n_ok < n:
-            parts = [bad] if bad else []
-            if n_ok < n:
-                parts.append(f"NaN in the state at t = {(k0 + n_ok + 1) * h:.6g} s")
-            status, message = Status.FAILED, ("MuJoCo frame run diverged: " + "; ".join(parts)
-                                              + f" (timestep {h!r} s)")
-            break
-        if acc.ub.max() > capacity:
-            status, message = Status.FAILED, (
-                f"isolator displacement {acc.ub.max():.3f} m exceeds the dish capacity "
-                f"{capacity:.3f} m")
-            break
-        if acc.max_found >= 4:
-            status, message = Status.FAILED, (f"{acc.max_found} simultaneous contacts on one "
-                                              f"slider (the sensor reports 3 reliably)")
-            break
-        state = st[-1].copy()
-        k0 += n
-    solve_s = time.perf_counter() - t_solve0
-    if status is Status.SUCCESS and nstep % every == 0:
-        # the final state closes the series (its contact forces from a forward pass)
-        mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        stepper.place()
-        mujoco.mj_forward(m, d)
-        agf = motion.accel_at(np.array([nstep * h]))
-        agf[:, 1] = 0.0
-        post = state.copy()
-        post[1 + m.nq:] += h * d.qacc
-        sdf = d.sensordata[None, :].copy()
-        acc.add(_lean_quantities(state[None, :], sdf, idx, m, settings, scol),
-                _quantities(state[None, :], sdf, post[None, :], agf, idx, m, settings, scol,
-                            sdrift))
-        if warning_message(d):
-            status, message = Status.FAILED, warning_message(d)
-    energy = _energy(e0, _mechanical_energy(state, idx, m, dofs, structure), works) \
-        if status is Status.SUCCESS else None
-    return _pack(structure, dofs, settings, acc, status, message, warnings, col_names, dead,
-                 idx, ub0, output_dt, motion, setup_s, solve_s, time.perf_counter() - wall0,
-                 nstep, m, stiffness, energy)
+    session = FrameSession(structure, motion, ub0=ub0, output_dt=output_dt,
+                           settings=settings, stiffness=stiffness)
+    while not session.done:
+        session.advance(session.settings.chunk_steps)
+    return session.result()
 
 
 def _energy(e0, e1, works) -> dict:

@@ -62,13 +62,34 @@ def viewer_model(structure: Structure, settings: MujocoSettings) -> mujoco.MjMod
     return m
 
 
+def viewer_frame_model(structure, settings: MujocoSettings) -> mujoco.MjModel:
+    """The frame's model (:func:`~fps_mj.engines.mujoco.frame_model.compile_frame`, the
+    tendons as shipped), compiled anew, with its sliders translucent and the contact visuals
+    sized for the mean bearing load (W_total / number of bearings). Physics is untouched."""
+    from .frame_model import build_frame_spec, frame_dofs
+
+    spec = build_frame_spec(structure, settings, tendons=True)
+    for b in structure.bearings:
+        spec.geom(f"slider_{b.name}").rgba = [0.80, 0.45, 0.20, 0.35]
+    spec.visual.headlight.diffuse = [0.7, 0.7, 0.7]
+    spec.visual.headlight.ambient = [0.4, 0.4, 0.4]
+    m = spec.compile()
+    W_mean = float(frame_dofs(structure).W.sum()) / len(structure.bearings)
+    size_contact_visuals(m.vis, W=W_mean, meanmass=m.stat.meanmass)
+    return m
+
+
 class LiveRun:
-    """A MuJoCo run advanced in frames of wall time.
+    """A MuJoCo run advanced in frames of wall time: the single-storey system's
+    :class:`~fps_mj.engines.mujoco.run.Session`, or a frame's
+    :class:`~fps_mj.engines.mujoco.frame_run.FrameSession` (a
+    :class:`~fps_mj.core.frame.FrameStructure`).
 
     Parameters
     ----------
     structure, motion, ub0, output_dt, settings
-        As :func:`fps_mj.engines.mujoco.simulate`.
+        As :func:`fps_mj.engines.mujoco.simulate` (or ``frame_run.simulate_frame``; a frame's
+        settings default to its stable time step).
     speed : float
         Simulated seconds per wall-clock second [-] (1: real time).
     """
@@ -79,18 +100,31 @@ class LiveRun:
         if not (speed > 0):
             raise InputError(f"speed must be > 0, got {speed!r}", argument="speed",
                              value=speed)
-        self.settings = settings or MujocoSettings()
+        self.is_frame = not isinstance(structure, Structure)
+        if self.is_frame:
+            from .frame_model import frame_settings
+
+            self.settings = frame_settings(structure, settings)
+            self.model = viewer_frame_model(structure, self.settings)
+        else:
+            self.settings = settings or MujocoSettings()
+            self.model = viewer_model(structure, self.settings)
         self.args = dict(ub0=ub0, output_dt=output_dt, settings=self.settings)
         self.structure, self.motion, self.speed = structure, motion, speed
-        self.model = viewer_model(structure, self.settings)
         self.data = mujoco.MjData(self.model)
         self.paused = False
         self.restart()
 
     def restart(self) -> None:
         """Back to the start of the record, in the same data (the viewer keeps showing it)."""
-        self.session = Session(self.structure, self.motion, model=self.model, data=self.data,
-                               **self.args)
+        if self.is_frame:
+            from .frame_run import FrameSession
+
+            self.session = FrameSession(self.structure, self.motion, model=self.model,
+                                        data=self.data, **self.args)
+        else:
+            self.session = Session(self.structure, self.motion, model=self.model,
+                                   data=self.data, **self.args)
         self.session.sync_data()
         self._debt = 0.0  # simulated time owed to the wall clock [s]
 
@@ -132,9 +166,14 @@ def run_viewer(live: LiveRun, *, exit_at_end: bool = False, max_frame_dt: float 
         with v.lock():
             v.opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = 1
             v.opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = 1
-            v.cam.lookat[:] = [0.0, 0.0, 0.3 * live.structure.R]
-            v.cam.distance = 3.0 * live.structure.R
-            v.cam.elevation = -30.0
+            if live.is_frame:  # the building, from in front of its plane
+                v.cam.lookat[:] = live.model.stat.center
+                v.cam.distance = 2.8 * live.model.stat.extent
+                v.cam.azimuth, v.cam.elevation = 90.0, -10.0
+            else:
+                v.cam.lookat[:] = [0.0, 0.0, 0.3 * live.structure.R]
+                v.cam.distance = 3.0 * live.structure.R
+                v.cam.elevation = -30.0
         last = time.perf_counter()
         while v.is_running():
             now = time.perf_counter()
