@@ -282,6 +282,11 @@ class FrameResult:
     events : list of dict
         ``{"t", "kind", "bearing", "N_after"}``.
     reduced : ReducedFrame
+    node_u : (n x nnode x 2) array [m], optional
+        Each node's displacement (x, z) relative to the ground, in the order of the
+        structure's ``nodes``, from the undeformed geometry (the static gravity deflection
+        included): the frame DOFs ``T xi`` at the output samples (a node of a rigid floor
+        carries its floor's x). None where an engine does not report it.
     """
 
     result: SimulationResult
@@ -304,6 +309,7 @@ class FrameResult:
     peaks: dict
     events: list
     reduced: ReducedFrame
+    node_u: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
@@ -540,6 +546,10 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
     col_drift = Y[:, :n] @ sdrift.T
     V = col_shear.sum(axis=1)
     roof = floor_u[:, -1] if floor_u.shape[1] else np.zeros(nn)
+    # every node's (x, z) displacement, for the viewer's deformed shape
+    nd = np.array([[fm.dof[(nd_.name, "u")], fm.dof[(nd_.name, "v")]]
+                   for nd_ in structure.nodes], dtype=np.int64)
+    node_u = (Y[:, :n] @ red.T[nd.ravel()].T).reshape(nn, len(structure.nodes), 2)
 
     # energy (docs/physics.md §7)
     energy = {k: float("nan") for k in ("input", "kinetic", "potential", "friction",
@@ -633,4 +643,4 @@ def _pack(structure, red, model, settings, accel, dt_rec, t_out, y0, ph0, sd0, m
         phase=P, floor_names=floor_names, floor_u=floor_u, floor_acc=floor_acc,
         column_names=col_names, column_shear=col_shear, column_dead_load=dead,
         column_drift=col_drift, W=W,
-        bearings=bearings, peaks=extra, events=events, reduced=red)
+        bearings=bearings, peaks=extra, events=events, reduced=red, node_u=node_u)
