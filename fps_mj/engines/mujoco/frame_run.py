@@ -86,6 +86,11 @@ class FrameIndex:
                            dtype=np.int64)
         self.fv = np.array([m.joint(f"{F}_x").dofadr[0] for F in self.floor_names],
                            dtype=np.int64)
+        # every node's (x, z) displacement from the joints, through the static condensation
+        # (the rotations carry no mass): rows of Tc for each node's u and v
+        fm = dofs.frame
+        nd = [fm.dof[(nd_.name, c)] for nd_ in structure.nodes for c in ("u", "v")]
+        self.node_rows = np.ascontiguousarray(dofs.Tc[nd])
 
 
 def column_rows(dofs: fmod.FrameDofs):
@@ -179,7 +184,8 @@ def _quantities(st, sd, post, ag, idx: FrameIndex, m, settings, scol, sdrift):
     drift = qm @ sdrift.T
     out = dict(t=st[:, 0], ub=ub, vb=vb, N=N, f=-F[:, :, 0], f_mu=(Ft * tan).sum(axis=2),
                fp=-Fnx, fy=F[:, :, 1], phase=phase, speed=speed, pen=pen, Vc=Vc, drift=drift,
-               floor_u=Q[:, idx.fq], nfound=nfound)
+               floor_u=Q[:, idx.fq], nfound=nfound,
+               node_u=(qm @ idx.node_rows.T).reshape(n, -1, 2))
     if post is not None:
         acc = (post[:, 1 + nq:] - V) / m.opt.timestep
         out["floor_acc"] = acc[:, idx.fv] + ag[:, 0:1]
@@ -345,7 +351,7 @@ class _Accumulator:
         if full is not None and full["t"].size:
             self.samples.append({k: full[k] for k in
                                  ("t", "ub", "vb", "N", "f", "f_mu", "fp", "phase", "Vc", "drift",
-                                  "floor_u", "floor_acc")})
+                                  "floor_u", "floor_acc", "node_u")})
         self.ub = np.maximum(self.ub, np.abs(q["ubx"]).max(axis=0))
         self.Nmax = np.maximum(self.Nmax, q["N"].max(axis=0))
         self.Nmin = np.minimum(self.Nmin, q["N"].min(axis=0))
@@ -579,7 +585,8 @@ def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, 
                    f=z2, f_mu=z2, fp=z2, phase=z2.astype(int), Vc=np.zeros((0, len(col_names))),
                    drift=np.zeros((0, len(col_names))),
                    floor_u=np.zeros((0, len(idx.floor_names))),
-                   floor_acc=np.zeros((0, len(idx.floor_names))))
+                   floor_acc=np.zeros((0, len(idx.floor_names))),
+                   node_u=np.zeros((0, len(structure.nodes), 2)))
     nn = cat["t"].shape[0]
     W = dofs.W.copy()
     ok = status is Status.SUCCESS
@@ -667,4 +674,4 @@ def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, 
         floor_names=idx.floor_names, floor_u=cat["floor_u"], floor_acc=cat["floor_acc"],
         column_names=col_names, column_shear=cat["Vc"], column_dead_load=dead,
         column_drift=cat["drift"], W=W, bearings=bearings, peaks=extra, events=events,
-        reduced=None)
+        reduced=None, node_u=cat["node_u"])
