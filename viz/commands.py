@@ -149,6 +149,7 @@ def _send(args, runs, structure, *, blueprint, notes: str, recording_name: str,
     """Log the runs to the sink of the flags: ``--save`` atomically to the file, the others
     through a stream. ``blueprint(contents)`` builds the layout; ``guides(rec)`` logs extras."""
     from .files import save_runs
+    from .frame import frame_contents, is_frame, log_frame_runs
     from .recording import contents, log_runs, new_recording
 
     extra = None if guides is None else (lambda rec, info: guides(rec))
@@ -157,12 +158,18 @@ def _send(args, runs, structure, *, blueprint, notes: str, recording_name: str,
                   blueprint=blueprint, extra=extra, flight_scale=flight_scale)
         return
     rec = new_recording(recording_name=recording_name)
+    frame = is_frame(structure)
+    info = (frame_contents(runs, structure, gap_scale=None if flight_scale == 1
+                           else flight_scale) if frame else contents(runs, structure))
     try:
         try:
-            _open_sink(args, rec, blueprint(contents(runs, structure)))
+            _open_sink(args, rec, blueprint(info))
         except (RuntimeError, OSError) as exc:
             raise _CommandError(f"{_sink_flag(args)}: {_first_line(exc)}") from None
-        log_runs(rec, runs, structure, notes=notes, flight_scale=flight_scale)
+        if frame:
+            log_frame_runs(rec, runs, structure, notes=notes, info=info)
+        else:
+            log_runs(rec, runs, structure, notes=notes, flight_scale=flight_scale)
         if guides is not None:
             guides(rec)
         try:
@@ -180,7 +187,7 @@ def _send(args, runs, structure, *, blueprint, notes: str, recording_name: str,
 def _report(command: str, runs, args) -> int:
     if args.save is not None:
         print(f"fps-mj {command}: logged {', '.join(n for n, _ in runs)} -> {args.save}")
-    failed = [(n, r) for n, r in runs if not r.success]
+    failed = [(n, getattr(r, "result", r)) for n, r in runs if not r.success]
     for name, result in failed:
         print(f"fps-mj {command}: {name} run failed: {result.message}", file=sys.stderr)
     return 2 if failed else 0
@@ -190,6 +197,7 @@ def view(args: argparse.Namespace, runs: list) -> int:
     """Run each RunSpec of ``runs`` (one per engine, on one scenario) and log them to one
     recording, to the sink of ``args``."""
     from .blueprint import build_blueprint
+    from .frame import build_frame_blueprint, is_frame
 
     _check_sink(args)
     _check_viewer(args)
@@ -197,10 +205,15 @@ def view(args: argparse.Namespace, runs: list) -> int:
     structure = first.structure
     motion = first.motion.load()
     reference = next((r for r in runs if r.engine == "reference"), None)
+    frame = is_frame(structure)
     label = f"record {first.motion.name} ({first.motion.components})" + (
-        f", reference case {reference.case or 'IV'}" if reference else "")
+        f", reference case {reference.case or ('exact' if frame else 'IV')}"
+        if reference else "")
+    if frame:
+        label = f"{structure.name}, {label}"
     results = [(r.engine, _engines.simulate(r, motion)) for r in runs]
-    _send(args, results, structure, blueprint=build_blueprint,
+    _send(args, results, structure,
+          blueprint=build_frame_blueprint if frame else build_blueprint,
           notes=f"# fps-mj view\n\n{label}\n", recording_name=f"fps-mj view: {label}")
     return _report("view", results, args)
 

@@ -56,6 +56,11 @@ class Demo:
         ``/guides`` (the free vibration's 2 mu R envelope, the stick-slip's +-mu, ...).
     flight_scale : float
         Magnification of the gap above the dish in the 3-D view (1: true scale).
+    frame : str
+        A building on several bearings instead of the single-storey system: the name of a
+        shipped frame description (``frame4-nofb``) or a TOML file; ``structure`` is then
+        unused, and the recording is :mod:`viz.frame`'s (its ``layout`` takes a
+        :class:`viz.frame.FrameContents`).
     """
 
     name: str
@@ -69,8 +74,13 @@ class Demo:
     layout: Callable | None = None
     guides: Callable | None = None
     flight_scale: float = 1.0
+    frame: str = ""
 
-    def make_structure(self) -> Structure:
+    def make_structure(self):
+        if self.frame:
+            from fps_mj.core.frame import load_frame
+
+            return load_frame(self.frame)
         return Structure(**self.structure)
 
     def motion_spec(self) -> MotionSpec:
@@ -94,10 +104,13 @@ class Demo:
         return f"# Demo: {self.title}\n\n{self.explanation}\n\n{MUJOCO_NOTE}\n"
 
     def blueprint(self, info):
-        """The demo's blueprint for a recording holding ``info`` (viz.recording.Contents)."""
+        """The demo's blueprint for a recording holding ``info`` (viz.recording.Contents, or
+        viz.frame.FrameContents for a frame)."""
         from .blueprint import build_blueprint
+        from .frame import build_frame_blueprint
 
-        return (self.layout or (lambda i: build_blueprint(i, loop=True)))(info)
+        default = build_frame_blueprint if self.frame else build_blueprint
+        return (self.layout or (lambda i: default(i, loop=True)))(info)
 
     def log_guides(self, rec, runs, structure: Structure) -> None:
         """Log the demo's guides (nothing when it has none)."""
@@ -277,6 +290,32 @@ def uplift_layout(info, *, flight_scale: float):
          events_view(info)], [4, 3, 1.6, 1.6])
 
 
+def frame_uplift_layout(info):
+    """The frame-uplift demo: the 3-D view of both frames side by side over the about text;
+    N/W of the outer bearings (3 lifts off first, then 1) over the inner one's, the column
+    shears, the phases and the events."""
+    import rerun.blueprint as rrb
+
+    from .blueprint import about_view
+    from .frame import (
+        frame_events_view,
+        frame_phase_view,
+        frame_scene_view,
+        n_over_w_view,
+        shear_view,
+    )
+
+    return _blueprint(
+        [frame_scene_view(info), about_view()], [3, 2],
+        [n_over_w_view(info, "3"), n_over_w_view(info, "1"), n_over_w_view(info, "2"),
+         shear_view(info),
+         rrb.Horizontal(frame_phase_view(info), frame_events_view(info),
+                        column_shares=[1, 1])], [2, 2, 1.4, 1.3, 2.6])
+
+
+#: The frame-uplift demo's magnification of the gaps in 3-D: bearing 1's 3.1 cm flight draws
+#: 0.6 m, bearing 3's 3 mm 6 cm (the deformation's own magnification is viz.frame's choice).
+FRAME_UPLIFT_GAP_SCALE = 20.0
 #: The uplift demo's magnification of the gap in 3-D: a 7.7 cm flight draws 0.38 m.
 UPLIFT_FLIGHT_SCALE = 5.0
 
@@ -358,6 +397,33 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
         reference_case="physical",
         layout=lambda info: uplift_layout(info, flight_scale=UPLIFT_FLIGHT_SCALE),
         flight_scale=UPLIFT_FLIGHT_SCALE,
+    ),
+    Demo(
+        name="frame-uplift",
+        title="an outer bearing of the four-storey frame lifts off",
+        explanation=(
+            "The paper's four-storey, two-bay frame without foundation beams (frame4-nofb) on "
+            "three bearings, under one full-sine cycle of horizontal ground acceleration, "
+            "0.5 g over 1 s along x. The building slides about 0.4 m on its dishes and the "
+            "overturning moment unloads the outer columns in turn; the inner bearing 2 stays "
+            "down. In 3-D (`/<run>/world/members`, deformation and gaps magnified as the title "
+            "says) watch the right-hand bearing 3 lift off at about 0.56 s: its slider turns "
+            "red (`/<run>/world/sliders`) and its normal-force arrow "
+            "(`/<run>/world/forces/normal`) shrinks to nothing; it lands at about 0.75 s, then "
+            "bearing 1 on the left flies from about 1.28 s to 1.68 s. The N3/W3 and N1/W1 "
+            "plots (`/<run>/plots/N_over_W/3`, `/<run>/plots/N_over_W/1`) fall to zero at the "
+            "green liftoff triangles (`/<run>/plots/events/3/liftoff`) and spike at the red "
+            "impact triangles (`/<run>/plots/events/3/impact`), to about 3 W at bearing 3; "
+            "N2/W2 (`/<run>/plots/N_over_W/2`) never reaches zero. The column base shears "
+            "over their dead loads (`/<run>/plots/column_shear/C1-1`) exceed 1 under the "
+            "impacts. The events list (`/<run>/events`) names each bearing's liftoff and "
+            "impact times; the two engines are drawn side by side."
+        ),
+        structure=dict(), frame="frame4-nofb",
+        record="pulse",
+        record_options=dict(pulse_axis="x", pulse_amp_g=0.5, pulse_period=1.0, duration=3.0),
+        reference_case="exact",
+        layout=frame_uplift_layout, flight_scale=FRAME_UPLIFT_GAP_SCALE,
     ),
 )}
 

@@ -11,6 +11,7 @@ from fps_mj.core.results import SimulationResult
 from fps_mj.core.structure import Structure
 
 from .blueprint import build_blueprint
+from .frame import build_frame_blueprint, frame_contents, is_frame, log_frame_runs
 from .recording import Contents, VizError, contents, log_runs, new_recording, run_label, run_name
 
 
@@ -45,15 +46,24 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
     path = Path(path)
     if path.suffix != ".rrd":
         raise VizError(f"path must end in .rrd, got {str(path)!r}")
-    info = contents(runs, structure, plan_radius=plan_radius)
-    bp = (blueprint or build_blueprint)(info)
+    frame = is_frame(structure)
+    if frame:  # a building on several bearings: viz.frame's recording and layout
+        info = frame_contents(runs, structure,
+                              gap_scale=None if flight_scale == 1 else flight_scale)
+        bp = (blueprint or build_frame_blueprint)(info)
+    else:
+        info = contents(runs, structure, plan_radius=plan_radius)
+        bp = (blueprint or build_blueprint)(info)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     rec = new_recording(recording_name=recording_name)
     rec.save(tmp, default_blueprint=bp)
     try:
-        log_runs(rec, runs, structure, plan_radius=info.plan_radius, notes=notes,
-                 flight_scale=flight_scale)
+        if frame:
+            log_frame_runs(rec, runs, structure, notes=notes, info=info)
+        else:
+            log_runs(rec, runs, structure, plan_radius=info.plan_radius, notes=notes,
+                     flight_scale=flight_scale)
         if extra is not None:
             extra(rec, info)
         rec.flush()

@@ -12,7 +12,7 @@ from . import options
 
 #: Demo names, listed here so that building the parser does not import the demos' module
 #: (a test checks them against :data:`viz.demos.DEMOS`).
-DEMO_NAMES = ("free", "stick-slip", "orbit", "uplift")
+DEMO_NAMES = ("free", "stick-slip", "orbit", "uplift", "frame-uplift")
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
