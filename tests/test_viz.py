@@ -710,6 +710,8 @@ def test_demos_show_what_the_readme_says(tmp_path, engine):
     from viz.demos import DEMOS
 
     for name, demo in DEMOS.items():
+        if demo.frame:  # a building on several bearings: tests/test_viz_frame.py
+            continue
         path = tmp_path / f"{name}.rrd"
         assert main(["demo", name, "--engines", engine, "--save", str(path)]) == 0, name
         data = read_rrd(path)

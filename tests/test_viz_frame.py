@@ -1,0 +1,233 @@
+"""Tests of the frame's recording (viz/frame.py), read back with rerun's own reader, and of the
+node displacements both engines give it (``FrameResult.node_u``).
+
+The ``.rrd`` files are read with the helpers of tests/test_viz.py (rerun-sdk 0.41's
+``RrdReader``): Scalars come back as float64 exactly as logged, times as int64 ns
+(``round(t * 1e9)``), positions as float32.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+import pytest
+from test_viz import about_entities, phases, read_blueprint, read_rrd, scalars, time_ns
+
+from fps_mj.core.frame import load_frame
+from fps_mj.core.results import Phase
+from viz import frame as vf
+
+
+def _has(module: str) -> bool:
+    try:
+        importlib.import_module(module)
+    except ModuleNotFoundError:
+        return False
+    return True
+
+
+HAS_MUJOCO = _has("fps_mj.engines.mujoco.frame_run")
+ENGINES = ("reference", "mujoco") if HAS_MUJOCO else ("reference",)
+
+#: Entities of every frame run (module docstring of viz.frame), per bearing b and column c.
+FRAME_ENTITIES = ("world/members", "world/sliders", "world/forces/normal",
+                  "world/forces/normal/value", "events", "plots/N_over_W/{b}",
+                  "phase/{b}", "plots/column_shear/{c}")
+STATIC_ENTITIES = ("status", "world/rest", "world/label", "world/dish/{b}")
+
+
+@pytest.fixture(scope="module")
+def demo_recording(tmp_path_factory):
+    """``fps-mj demo frame-uplift --save``, and each engine's run of the demo (deterministic:
+    the same RunSpec gives the same arrays, bit for bit)."""
+    from fps_mj import engines
+    from fps_mj.cli.main import main
+    from viz.demos import DEMOS
+
+    demo = DEMOS["frame-uplift"]
+    path = tmp_path_factory.mktemp("frame") / "frame-uplift.rrd"
+    assert main(["demo", "frame-uplift", "--engines", ",".join(ENGINES),
+                 "--save", str(path)]) == 0
+    motion = demo.make_motion()
+    runs = {e: engines.simulate(demo.run_spec(e), motion) for e in ENGINES}
+    return path, read_rrd(path), runs, demo
+
+
+def test_frame_demo_entities_and_n_over_w_equal_the_runs(demo_recording):
+    path, data, runs, demo = demo_recording
+    s = demo.make_structure()
+    for engine, res in runs.items():
+        assert res.success
+        for e in FRAME_ENTITIES + STATIC_ENTITIES:
+            for b in res.bearing_names:
+                for c in res.column_names:
+                    ent = f"/{engine}/" + e.format(b=b, c=c)
+                    static = e in STATIC_ENTITIES
+                    assert (ent, static) in data, (ent, static)
+        for k, b in enumerate(res.bearing_names):
+            t_ns, v = scalars(data, f"/{engine}/plots/N_over_W/{b}")
+            np.testing.assert_array_equal(t_ns, np.round(res.result.t * 1e9).astype(np.int64))
+            # Scalars are stored as float64: N_b / W_b bit for bit
+            np.testing.assert_array_equal(v, res.N[:, k] / res.W[k])
+            np.testing.assert_array_equal(phases(data, f"/{engine}/phase/{b}", t_ns),
+                                          res.phase[:, k])
+        for k, c in enumerate(res.column_names):
+            _, v = scalars(data, f"/{engine}/plots/column_shear/{c}")
+            np.testing.assert_array_equal(v, res.column_shear[:, k] / res.column_dead_load[k])
+        # The members at the bearings: the drawn bearing node is the bearing's true position
+        # while it is in contact (only a gap is magnified). Stored as float32: 1e-5 m is a few
+        # ulp of coordinates below 30 m (ulp 2e-6 m at 16-32 m).
+        cols = data[(f"/{engine}/world/members", False)]
+        order = np.argsort(time_ns(cols), kind="stable")
+        strips = cols["LineStrips3D:strips"].to_pylist()
+        first = np.array([strips[i][0][0] for i in order])  # element 0's end i, per sample
+        el0 = s.elements[0]
+        k = [b.node for b in s.bearings].index(el0.i)
+        contact = res.phase[:, k] != Phase.FLIGHT
+        off = list(runs).index(engine) * (vf.frame_width(s) + vf.RUN_GAP)
+        expect = np.column_stack([s.node(el0.i).x + off + res.ub_x[:, k],
+                                  np.zeros(len(res.result.t)), res.ub_z[:, k]])
+        np.testing.assert_allclose(first[contact], expect[contact], rtol=0, atol=1e-5)
+
+
+def test_frame_demo_lifts_an_outer_bearing_and_its_events_are_rows(demo_recording):
+    """The behaviour the about text describes, and each liftoff/impact of each bearing a row of
+    /<run>/events at its time, and a marker on that bearing's N/W plot."""
+    _, data, runs, _ = demo_recording
+    for engine, res in runs.items():
+        up = {b["name"]: b["uplift_s"] for b in res.bearings}
+        # outer bearings fly, the inner one never (the about text: "N2/W2 never reaches 0")
+        assert up["1"] > 0.1 and up["3"] > 0.1 and up["2"] == 0.0
+        assert res.N[:, 1].min() > 0
+        first = min((e for e in res.events if e["kind"] == "liftoff"), key=lambda e: e["t"])
+        assert first["bearing"] == "3"
+        # "at about 0.56 s", "about 1.28 s to 1.68 s", "about 3 W": to the text's rounding of
+        # the two engines (they differ by up to 0.02 s in the liftoff times; 3.1 and 3.2 W)
+        assert abs(first["t"] - 0.56) < 0.03
+        lift1 = min(e["t"] for e in res.events if e["kind"] == "liftoff" and e["bearing"] == "1")
+        assert abs(lift1 - 1.28) < 0.03
+        assert 2.7 < res.N[:, 2].max() / res.W[2] < 3.5
+        cols = data[(f"/{engine}/events", False)]
+        rows = set(zip(time_ns(cols).tolist(), cols["TextLog:text"].flatten().to_pylist()))
+        for e in res.events:
+            if e["kind"] not in ("liftoff", "impact"):
+                continue
+            t = round(e["t"] * 1e9)
+            assert any(tt == t and f"{e['kind']} of bearing {e['bearing']} at" in x
+                       for tt, x in rows), (engine, e)
+        for b in res.bearing_names:
+            for kind in ("liftoff", "impact"):
+                te = sorted(round(e["t"] * 1e9) for e in res.events
+                            if e["kind"] == kind and e["bearing"] == b)
+                ent = (f"/{engine}/plots/events/{b}/{kind}", False)
+                if not te:
+                    assert ent not in data
+                    continue
+                t_ns, v = scalars(data, ent[0])
+                assert t_ns.tolist() == te and np.all(v == 0.0)
+
+
+def test_frame_demo_about_names_what_the_default_layout_shows(demo_recording):
+    path, data, runs, _ = demo_recording
+    about = data[("/about", True)]["TextDocument:text"].flatten()[0].as_py()
+    assert "Demo:" in about
+    named = about_entities(about, list(runs))
+    assert len(named) >= 8, named
+    entities = {e for e, _ in data}
+    bp = read_blueprint(path)
+    shown = [q for v in bp["views"].values() for q in v["queries"]]
+    for e in named:
+        assert e in entities, e
+        assert any(q == e or (q.endswith("/**") and e.startswith(q[:-3])) for q in shown), e
+    # the magnifications the about text states are the 3-D view's title's
+    scene = next(v for v in bp["views"].values() if v["class"] == "3D")
+    assert "deformation x5, gaps x20" in scene["name"]
+    assert "magnified x5" in about and "gap above its dish x20" in about
+    playing, loop_all = 2, 3  # PlayState.Playing, LoopMode.All
+    assert bp["time_panel"]["TimePanelBlueprint:play_state"] == [playing]
+    assert bp["time_panel"]["TimePanelBlueprint:loop_mode"] == [loop_all]
+
+
+def test_drawn_nodes_at_true_scale_are_the_node_displacements(demo_recording):
+    """With M = G = 1 the deformed shape is X + node_u exactly (to round-off of the base line's
+    subtraction and addition, 1e-12 m); with M the relative part scales linearly."""
+    _, _, runs, demo = demo_recording
+    s = demo.make_structure()
+    res = runs["reference"]
+    X = np.array([[nd.x, 0.0, nd.z] for nd in s.nodes])
+    P1 = vf.drawn_nodes(res, s, 1.0)
+    true = X[None] + np.stack([res.node_u[:, :, 0], np.zeros(res.node_u.shape[:2]),
+                               res.node_u[:, :, 1]], axis=2)
+    np.testing.assert_allclose(P1, true, rtol=0, atol=1e-12)
+    P5 = vf.drawn_nodes(res, s, 5.0, gap_scale=1.0)
+    rel = vf.relative_displacement(res, s)
+    np.testing.assert_allclose(P5[:, :, 0] - P1[:, :, 0], 4 * rel[:, :, 0], rtol=0, atol=1e-12)
+
+
+def test_node_u_at_the_bearings_and_floors(demo_recording):
+    """node_u is the frame DOFs of each engine's own state: at a bearing node it is that
+    bearing's (ub_x, ub_z), at a floor's nodes that floor's u, to round-off (1e-12 m: the same
+    state through rows of T or Tc with unit entries)."""
+    _, _, runs, demo = demo_recording
+    s = demo.make_structure()
+    names = [nd.name for nd in s.nodes]
+    for res in runs.values():
+        assert res.node_u.shape == (len(res.result.t), len(s.nodes), 2)
+        for k, b in enumerate(s.bearings):
+            j = names.index(b.node)
+            np.testing.assert_allclose(res.node_u[:, j, 0], res.ub_x[:, k], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(res.node_u[:, j, 1], res.ub_z[:, k], rtol=0, atol=1e-12)
+        for k, F in enumerate(res.floor_names):
+            for j, nd in enumerate(s.nodes):
+                if nd.floor == F:
+                    np.testing.assert_allclose(res.node_u[:, j, 0], res.floor_u[:, k], rtol=0,
+                                               atol=1e-12)
+
+
+@pytest.mark.skipif(not HAS_MUJOCO, reason="MuJoCo not installed")
+def test_mujoco_node_u_follows_the_reference_lumped_model():
+    """MuJoCo against the reference's lumped-mass model, on the roof's x displacement under
+    Corralitos x+z (4 s, no uplift) for frame4-fb: peak within 2 % (issue 10's tolerance on the
+    peak isolator deformation, which dominates the roof's)."""
+    from fps_mj.core import ground_motion as gm
+    from fps_mj.engines.mujoco.frame_run import simulate_frame as mj
+    from reference_solver.frame import simulate_frame as ref
+    from reference_solver.settings import FrameSettings
+
+    s = load_frame("frame4-fb")
+    m = gm.load_record("corralitos", components="xz").with_duration(4.0)
+    a = mj(s, m, stiffness="kernel")
+    b = ref(s, m, settings=FrameSettings(mass="lumped"))
+    roof = [j for j, nd in enumerate(s.nodes) if nd.z == max(n.z for n in s.nodes)]
+    pa, pb = np.abs(a.node_u[:, roof, 0]).max(), np.abs(b.node_u[:, roof, 0]).max()
+    assert abs(pa - pb) <= 0.02 * pb
+
+
+def test_view_structure_frame_logs_the_frame(tmp_path):
+    """``fps-mj view --structure frame4-fb ... --save``: the frame's recording and layout."""
+    from fps_mj.cli.main import main
+
+    path = tmp_path / "view.rrd"
+    assert main(["view", "--structure", "frame4-fb", "--record", "pulse", "--pulse-amp", "0.2",
+                 "--duration", "1.5", "--engines", ",".join(ENGINES), "--save", str(path)]) == 0
+    data = read_rrd(path)
+    for engine in ENGINES:
+        for e in ("world/members", "plots/N_over_W/1", "plots/N_over_W/3", "phase/2"):
+            assert (f"/{engine}/{e}", False) in data
+    bp = read_blueprint(path)
+    classes = sorted(v["class"] for v in bp["views"].values())
+    assert classes.count("TimeSeries") == 4  # N/W of three bearings, the column shears
+    assert bp["time_panel"]["TimePanelBlueprint:play_state"] == [1]  # paused: a run to study
+
+
+def test_a_frame_run_without_node_u_is_refused():
+    import dataclasses
+
+    from fps_mj.core import ground_motion as gm
+    from reference_solver.frame import simulate_frame
+
+    s = load_frame("frame4-fb")
+    res = simulate_frame(s, gm.pulse("x", 0.1, 0.5, duration=0.5))
+    with pytest.raises(vf.VizError, match="node_u"):
+        vf.frame_contents([("reference", dataclasses.replace(res, node_u=None))], s)
