@@ -231,3 +231,18 @@ def test_a_frame_run_without_node_u_is_refused():
     res = simulate_frame(s, gm.pulse("x", 0.1, 0.5, duration=0.5))
     with pytest.raises(vf.VizError, match="node_u"):
         vf.frame_contents([("reference", dataclasses.replace(res, node_u=None))], s)
+
+
+def test_save_single_writes_a_frame_run(tmp_path):
+    """``files.save_single`` (what ``simulate --rrd`` calls) takes a frame's run too."""
+    from fps_mj.core import ground_motion as gm
+    from reference_solver.frame import simulate_frame
+    from viz import files
+
+    s = load_frame("frame4-fb")
+    res = simulate_frame(s, gm.pulse("x", 0.1, 0.5, duration=0.5))
+    path = tmp_path / "one.rrd"
+    files.save_single(res, s, path)
+    data = read_rrd(path)
+    _, v = scalars(data, "/reference/plots/N_over_W/2")
+    np.testing.assert_array_equal(v, res.N[:, 1] / res.W[1])

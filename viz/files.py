@@ -80,7 +80,10 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
 def save_single(result: SimulationResult, structure: Structure, path: str | os.PathLike) -> None:
     """Write one run to the ``.rrd`` file ``path`` (``fps-mj simulate ... --rrd FILE.rrd``).
 
-    The run's tree is named after its engine: ``/reference/...`` or ``/mujoco/...``.
+    The run's tree is named after its engine: ``/reference/...`` or ``/mujoco/...``. A
+    frame's run (a FrameResult, with ``structure`` its FrameStructure) gets the frame's
+    recording (:mod:`viz.frame`).
     """
-    save_runs([(run_name(result), result)], structure, path,
-              recording_name=f"fps-mj simulate: {run_label(result)}")
+    single = getattr(result, "result", result)  # a FrameResult holds its SimulationResult
+    save_runs([(run_name(single), result)], structure, path,
+              recording_name=f"fps-mj simulate: {run_label(single)}")
