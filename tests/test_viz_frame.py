@@ -108,6 +108,12 @@ def test_frame_demo_lifts_an_outer_bearing_and_its_events_are_rows(demo_recordin
         lift1 = min(e["t"] for e in res.events if e["kind"] == "liftoff" and e["bearing"] == "1")
         assert abs(lift1 - 1.28) < 0.03
         assert 2.7 < res.N[:, 2].max() / res.W[2] < 3.5
+        # "passes its own dead load, to about -1.2 at 1.47 s" (C3-1, while bearing 1 flies):
+        # 0.1 and 0.03 s, the text's rounding over the two engines (-1.24 and -1.18)
+        c3 = res.column_shear[:, 2] / res.column_dead_load[2]
+        assert abs(c3.min() + 1.2) < 0.1 and abs(res.result.t[np.argmin(c3)] - 1.47) < 0.03
+        i = np.argmin(c3)
+        assert res.phase[i, 0] == Phase.FLIGHT
         cols = data[(f"/{engine}/events", False)]
         rows = set(zip(time_ns(cols).tolist(), cols["TextLog:text"].flatten().to_pylist()))
         for e in res.events:

@@ -414,10 +414,11 @@ DEMOS: dict[str, Demo] = {d.name: d for d in (
             "plots (`/<run>/plots/N_over_W/3`, `/<run>/plots/N_over_W/1`) fall to zero at the "
             "green liftoff triangles (`/<run>/plots/events/3/liftoff`) and spike at the red "
             "impact triangles (`/<run>/plots/events/3/impact`), to about 3 W at bearing 3; "
-            "N2/W2 (`/<run>/plots/N_over_W/2`) never reaches zero. The column base shears "
-            "over their dead loads (`/<run>/plots/column_shear/C1-1`) exceed 1 under the "
-            "impacts. The events list (`/<run>/events`) names each bearing's liftoff and "
-            "impact times; the two engines are drawn side by side."
+            "N2/W2 (`/<run>/plots/N_over_W/2`) never reaches zero. While bearing 1 is in the "
+            "air the right-hand column's base shear (`/<run>/plots/column_shear/C3-1`, the "
+            "lightest line) passes its own dead load, to about -1.2 at 1.47 s. The events "
+            "list (`/<run>/events`) names each bearing's liftoff and impact times; the two "
+            "engines are drawn side by side."
         ),
         structure=dict(), frame="frame4-nofb",
         record="pulse",
