@@ -89,7 +89,7 @@ def is_frame(structure) -> bool:
 
 def _shade(color, k: int) -> tuple:
     """The run colour (k = 0), then lighter (k = 1, 2, ...): for the columns' shear lines."""
-    f = (0.0, 0.45, 0.7, 0.82)[min(k, 3)]
+    f = (0.0, 0.35, 0.6, 0.75)[min(k, 3)]
     return tuple(int(round(c + f * (255 - c))) for c in color)
 
 
@@ -600,12 +600,14 @@ def build_frame_blueprint(info: FrameContents, *, loop: bool = False,
     from .blueprint import about_view, time_panel
 
     plots = [n_over_w_view(info, b) for b in info.bearings]
+    shares = [2.0] * len(plots)
     if info.shear[0]:
         plots.append(shear_view(info))
+        shares.append(1.6)
     left = rrb.Vertical(frame_scene_view(info, name=scene_name), about_view(),
                         row_shares=[3, 1.4])
     right = rrb.Vertical(*plots, rrb.Horizontal(frame_phase_view(info), frame_events_view(info)),
-                         row_shares=[2] * len(plots) + [2])
+                         row_shares=[*shares, 2.8])
     return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[1.1, 1]),
                          time_panel(loop=loop), collapse_panels=True)
 
