@@ -2,6 +2,7 @@
 
 - :mod:`viz.recording`: log :class:`fps_mj.core.results.SimulationResult` objects to a recording.
 - :mod:`viz.blueprint`: the viewer layout, built in code.
+- :mod:`viz.frame`: the recording and layout of a building on several bearings (a frame).
 - :mod:`viz.demos`: the teaching demos.
 - :mod:`viz.commands`: the ``fps-mj view`` and ``fps-mj demo`` subcommands.
 
