@@ -11,6 +11,7 @@ from fps_mj.core.results import SimulationResult, new_file_mode
 from fps_mj.core.structure import Structure
 
 from .blueprint import build_blueprint
+from .frame import build_frame_blueprint, frame_contents, is_frame, log_frame_runs
 from .recording import Contents, VizError, contents, log_runs, new_recording, run_label, run_name
 
 
@@ -38,15 +39,24 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
     path = Path(path)
     if path.suffix != ".rrd":
         raise VizError(f"path must end in .rrd, got {str(path)!r}")
-    info = contents(runs, structure, plan_radius=plan_radius)
-    bp = (blueprint or build_blueprint)(info)
+    frame = is_frame(structure)
+    if frame:  # a building on several bearings: viz.frame's recording and layout
+        info = frame_contents(runs, structure,
+                              gap_scale=None if flight_scale == 1 else flight_scale)
+        bp = (blueprint or build_frame_blueprint)(info)
+    else:
+        info = contents(runs, structure, plan_radius=plan_radius)
+        bp = (blueprint or build_blueprint)(info)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     rec = new_recording(recording_name=recording_name)
     rec.save(tmp, default_blueprint=bp)
     try:
-        log_runs(rec, runs, structure, plan_radius=info.plan_radius, notes=notes,
-                 flight_scale=flight_scale)
+        if frame:
+            log_frame_runs(rec, runs, structure, notes=notes, info=info)
+        else:
+            log_runs(rec, runs, structure, plan_radius=info.plan_radius, notes=notes,
+                     flight_scale=flight_scale)
         if extra is not None:
             extra(rec, info)
         rec.flush()
@@ -63,7 +73,10 @@ def save_runs(runs: Sequence[tuple[str, SimulationResult]], structure: Structure
 def save_single(result: SimulationResult, structure: Structure, path: str | os.PathLike) -> None:
     """Write one run to the ``.rrd`` file ``path`` (``fps-mj simulate ... --rrd FILE.rrd``).
 
-    The run's tree is named after its engine: ``/reference/...`` or ``/mujoco/...``.
+    The run's tree is named after its engine: ``/reference/...`` or ``/mujoco/...``. A
+    frame's run (a FrameResult, with ``structure`` its FrameStructure) gets the frame's
+    recording (:mod:`viz.frame`).
     """
-    save_runs([(run_name(result), result)], structure, path,
-              recording_name=f"fps-mj simulate: {run_label(result)}")
+    single = getattr(result, "result", result)  # a FrameResult holds its SimulationResult
+    save_runs([(run_name(single), result)], structure, path,
+              recording_name=f"fps-mj simulate: {run_label(single)}")
