@@ -38,9 +38,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     main_result = engines.main_result(result)
     write_result(result, args.out, record=args.record, components=args.components)
     if args.rrd:
-        if frame:
-            raise CLIError("--rrd: the recording of a frame on several bearings is not "
-                           "available yet", argument="rrd")
         from viz import files
 
         files.save_single(result, run.structure, args.rrd)
