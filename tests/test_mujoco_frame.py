@@ -11,11 +11,12 @@ import pytest
 
 from fps_mj.core import frame as fm
 from fps_mj.core import ground_motion as gm
+from fps_mj.core.frame_result import FrameResult
 from fps_mj.core.structure import G, ParameterError
 from fps_mj.engines.mujoco import frame_model as fmod
 from fps_mj.engines.mujoco import frame_run as fr
 from fps_mj.engines.mujoco.settings import MujocoSettings
-from reference_solver.frame import FrameResult, FrameSettings
+from reference_solver.frame import FrameSettings
 from reference_solver.frame import simulate_frame as reference_frame
 
 MJCF = Path(__file__).resolve().parents[1] / "mjcf"

@@ -1,6 +1,6 @@
 """Log frame runs (a building on several FPS bearings) to a rerun recording.
 
-A :class:`reference_solver.frame.FrameResult` (both engines return one) of a
+A :class:`fps_mj.core.frame_result.FrameResult` (both engines return one) of a
 :class:`fps_mj.core.frame.FrameStructure` is drawn in the x-z plane of the 3-D view and
 plotted bearing by bearing::
 

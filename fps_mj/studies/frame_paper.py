@@ -156,7 +156,7 @@ def compare_models(exact, approx) -> dict:
 
     Parameters
     ----------
-    exact, approx : reference_solver.frame.FrameResult
+    exact, approx : fps_mj.core.frame_result.FrameResult
         The ``exact`` and ``approximate`` runs of one structure on one record.
 
     Returns

@@ -1,6 +1,6 @@
 """The run loop of the MuJoCo frame model: :func:`simulate_frame`.
 
-It returns the reference solver's :class:`reference_solver.frame.FrameResult` (both engines'
+It returns :class:`fps_mj.core.frame_result.FrameResult` (both engines'
 frame outputs share one schema; ``reference_solver`` sits in the engines' layer). The model is
 :mod:`.frame_model`'s; every step the multi-dish kernel
 (:class:`~fps_mj.engines.mujoco.stepping.MultiTangentStepper`) moves each dish's tangent plane
@@ -41,9 +41,9 @@ import mujoco
 import numpy as np
 
 from fps_mj.core.frame import FrameStructure, G
-from fps_mj.core.results import PEAK_KEYS, Phase, SimulationResult, Status
+from fps_mj.core.frame_result import EVENT_NAMES, FrameResult, frame_peaks
+from fps_mj.core.results import Phase, SimulationResult, Status
 from fps_mj.core.structure import ParameterError
-from reference_solver.frame import EVENT_NAMES, FrameResult
 
 from . import frame_model as fmod
 from .observe import contact_arrays, contact_sensor_layout
@@ -630,7 +630,7 @@ def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
 
     Returns
     -------
-    reference_solver.frame.FrameResult
+    fps_mj.core.frame_result.FrameResult
         The reference's schema; ``reduced`` is None; ``result.engine == "mujoco"``. Status
         FAILED with the cause in the message on any MuJoCo warning, NaN, or a slider beyond its
         dish's capacity (peaks NaN, histories up to the last good sample).
@@ -702,29 +702,13 @@ def _pack(structure, dofs, settings, acc, status, message, warnings, col_names, 
         "base_shear_max_N": float(acc.V),
         "column_drift_max": float(np.abs(drift).max()) if drift.size else 0.0,
     }
-    peaks = {
-        "ub_max_m": float(acc.ub.max()), "ubx_max_m": float(acc.ub.max()),
-        "V_max_over_msg": float(acc.V / (m_s * G)),
-        "f_max_over_W": max(b["f_max_over_W"] for b in bearings),
-        "N_max_over_W": extra["N_max_over_W"],
-        "N_min_over_W": min(b["N_min_over_W"] for b in bearings),
-        "uplift_s": extra["uplift_s"],
-        # the frame's bearings have no restrainer ring (docs/physics.md §9)
-        "rim_force_max_over_W": 0.0,
-        "rim_s": 0.0,
-    }
-    if set(peaks) != set(PEAK_KEYS):  # pragma: no cover - a programming error
-        raise RuntimeError(f"frame peaks {sorted(peaks)} differ from PEAK_KEYS")
+    peaks, extra = frame_peaks(bearings, extra, ub_max=float(acc.ub.max()),
+                               V_max_over_msg=float(acc.V / (m_s * G)), ok=ok)
     if not ok:
-        peaks = {k: float("nan") for k in peaks}
-        extra = {k: float("nan") for k in extra}
-        for b in bearings:
-            for k in list(b):
-                if k not in ("name", "W_N"):
-                    b[k] = float("nan")
         warnings = [*warnings, message]
     events = sorted(acc.events, key=lambda e: e["t"])
-    assert all(e["kind"] in EVENT_NAMES for e in events)
+    if not all(e["kind"] in EVENT_NAMES for e in events):  # pragma: no cover
+        raise RuntimeError("an event of an unknown kind")
     ub = cat["ub"]
     vb = cat["vb"]
     Vsum = cat["Vc"].sum(axis=1)
