@@ -296,7 +296,7 @@ def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None 
     import mujoco
 
     from . import dish as mujoco_dish
-    from .model import _INTEGRATORS, _SOLVERS
+    from .model import set_options
 
     settings = frame_settings(structure, settings)
     if settings.dish != "tangent" or settings.slider != "sphere":
@@ -308,18 +308,7 @@ def build_frame_spec(structure: FrameStructure, settings: MujocoSettings | None 
 
     spec = mujoco.MjSpec()
     spec.modelname = f"fps_frame_{structure.name}"
-    opt = spec.option
-    opt.timestep = settings.timestep
-    opt.gravity = [0.0, 0.0, -G]
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    opt.integrator = _INTEGRATORS[settings.integrator]
-    opt.solver = _SOLVERS[settings.solver]
-    opt.impratio = settings.impratio
-    opt.noslip_iterations = settings.noslip_iterations
-    opt.iterations = settings.iterations
-    opt.tolerance = settings.tolerance
-    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    set_options(spec, settings)
     xs = [n.x for n in structure.nodes]
     zs = [n.z for n in structure.nodes]
     spec.stat.extent = max(max(xs) - min(xs), max(zs) - min(zs))

@@ -123,6 +123,27 @@ def _add_joint(body, name: str, axis, *, stiffness=0.0, damping=0.0, springref=0
     return j
 
 
+def set_options(spec: mujoco.MjSpec, settings: MujocoSettings):
+    """The physics options every model of the engine shares, from ``settings``; returns
+    ``spec.option``."""
+    opt = spec.option
+    opt.timestep = settings.timestep
+    opt.gravity = [0.0, 0.0, -G]
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.integrator = _INTEGRATORS[settings.integrator]
+    opt.solver = _SOLVERS[settings.solver]
+    opt.impratio = settings.impratio
+    opt.noslip_iterations = settings.noslip_iterations
+    opt.iterations = settings.iterations
+    opt.tolerance = settings.tolerance
+    # a diverging run must show up as NaN / warnings, never be reset silently
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    # island discovery costs ~11 % of a step and changes nothing here (Corralitos xyz peaks
+    # identical to all digits, measured on the single-storey model)
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    return opt
+
+
 def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> mujoco.MjSpec:
     """The MJCF model of the structure on its bearing, as an editable :class:`mujoco.MjSpec`.
 
@@ -139,21 +160,7 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
 
     spec = mujoco.MjSpec()
     spec.modelname = "fps_single_storey"
-    opt = spec.option
-    opt.timestep = settings.timestep
-    opt.gravity = [0.0, 0.0, -G]
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    opt.integrator = _INTEGRATORS[settings.integrator]
-    opt.solver = _SOLVERS[settings.solver]
-    opt.impratio = settings.impratio
-    opt.noslip_iterations = settings.noslip_iterations
-    opt.iterations = settings.iterations
-    opt.tolerance = settings.tolerance
-    # a diverging run must show up as NaN / warnings, never be reset silently
-    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
-    # one body chain, one island: island discovery costs ~11 % of a step and changes nothing
-    # (Corralitos xyz peaks identical to all digits, measured)
-    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    opt = set_options(spec, settings)
     spec.stat.extent = 2.0 * R
     spec.stat.center = [0.0, 0.0, 0.5 * R]
 
