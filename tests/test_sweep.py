@@ -447,3 +447,16 @@ def test_structure_is_a_sweep_axis(tmp_path):
 def test_a_frame_without_a_frame_model_run_is_refused():
     with pytest.raises(SweepError, match="need a run with a frame model"):
         spec_from_dict({"records": ["pulse"], "structure": ["frame4-nofb"]})
+
+
+def test_mujoco_runs_the_frames_of_a_sweep_at_their_own_time_step():
+    pytest.importorskip("mujoco")
+    spec = spec_from_dict({"records": ["pulse"], "duration": 0.5, "pulse_amp": 0.2,
+                           "components": ["xz"], "structure": ["frame4-nofb"],
+                           "runs": [{"engine": "mujoco"}], "mujoco": {"impratio": [1e3]}})
+    (run,) = expand_runs(spec)
+    from fps_mj.studies.sweep import run_spec
+
+    rs = run_spec(run)
+    # the frame's stable step (0.25 ms without foundation beams), with the swept setting
+    assert rs.settings.timestep == 2.5e-4 and rs.settings.impratio == 1e3

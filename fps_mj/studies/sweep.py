@@ -344,10 +344,12 @@ def spec_from_dict(data: dict, *, base_dir: str | os.PathLike = ".",
         for x in structures:
             _check_structure(x, Path(base_dir))
         frames = [x for x in structures if x != SINGLE_STOREY]
-        if frames and not any(c in FRAME_CASES for _, c in runs):
+        if frames and not any(c in FRAME_CASES or (_engines.get(e).supports_frames
+                                                   and not _engines.get(e).cases())
+                              for e, c in runs):
             raise SweepError(f"structure: the frame(s) {', '.join(frames)} need a run with a "
                              f"frame model, e.g. runs = [{{engine = \"reference\", case = "
-                             f"\"exact\"}}]", argument="structure")
+                             f"\"exact\"}}] or {{engine = \"mujoco\"}}", argument="structure")
     if text is None:
         text = _to_toml(data)
     return SweepSpec(records=records, components=components, runs=runs, params=params,
@@ -471,10 +473,9 @@ def run_spec(run: dict) -> RunSpec:
     pairs = {k.split(".", 1)[1]: v for k, v in run.items()
              if k.startswith(engine + ".") and v is not None}
     if pairs:
-        settings_type = eng.frame_settings_type() if frame else eng.settings_type()
-        known = {f.name for f in dataclasses.fields(settings_type)}
-        settings = dataclasses.replace(settings_type(),
-                                       **{k: v for k, v in pairs.items() if k in known})
+        base = _engines.default_settings(engine, structure)
+        known = {f.name for f in dataclasses.fields(base)}
+        settings = dataclasses.replace(base, **{k: v for k, v in pairs.items() if k in known})
     cases = eng.frame_cases() if frame else eng.cases()
     case = run["case"] if cases else None
     return RunSpec(structure=structure, motion=motion, engine=engine, case=case,
@@ -539,9 +540,11 @@ def expand_runs(spec: SweepSpec) -> list[dict]:
             expand_records(spec), structures, spec.components, spec.runs,
             itertools.product(*(params[n] for n in names))):
         frame = struct not in (None, SINGLE_STOREY)
-        if frame != (case in FRAME_CASES):
-            continue  # single-storey cases for the single-storey system, frame models for frames
-        if frame and not _engines.get(engine).supports_frames:
+        eng = _engines.get(engine)
+        if eng.cases():
+            if frame != (case in FRAME_CASES):
+                continue  # single-storey cases for the single storey, frame models for frames
+        elif frame and not eng.supports_frames:
             continue
         own = [k for k in setting_names if k.startswith(engine + ".")]
         # a frame's periods and masses come from its description: no T0, alpha, beta axes
