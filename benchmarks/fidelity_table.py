@@ -68,8 +68,22 @@ class Case:
     ub0: float = 0.0
 
 
+#: Displacement capacity of every scenario's structure [m]: twice the largest isolator
+#: displacement of the set (Corralitos, 0.11 m; the free vibration, 0.2 m), and small enough
+#: that the faceted and height-field dishes keep the 0.5 R plan radius the table and the
+#: study were measured at (the default capacity, 0.65 R, needs 0.8 R: 2.6 times the facets).
+CAPACITY = 0.4
+
+
 def cases(quick: bool) -> list[Case]:
-    """The scenario set of issue 4, point 2 (a three-scenario subset with ``quick``)."""
+    """The scenario set of issue 4, point 2 (a three-scenario subset with ``quick``), each
+    structure with the displacement capacity :data:`CAPACITY`."""
+    return [dataclasses.replace(c, structure=dataclasses.replace(c.structure,
+                                                                 capacity=CAPACITY))
+            for c in _cases(quick)]
+
+
+def _cases(quick: bool) -> list[Case]:
     by_name = {s.name: s for s in validate.SCENARIOS}
     out = []
     if not quick:
