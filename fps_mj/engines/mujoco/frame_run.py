@@ -46,7 +46,7 @@ from fps_mj.core.results import Phase, SimulationResult, Status
 from fps_mj.core.structure import ParameterError
 
 from . import frame_model as fmod
-from .observe import contact_arrays, contact_sensor_layout
+from .observe import contact_arrays, contact_sensor_layout, phase_event
 from .settings import RIM_MARGIN, MujocoSettings
 from .stepping import MultiTangentStepper, warning_message
 
@@ -373,20 +373,8 @@ class _Accumulator:
         self.prev = {k: v[-1:] for k, v in cur.items()}
         ph = cur["phase"]
         for i, b in zip(*np.nonzero(ph[1:] != ph[:-1])):
-            a, c = int(ph[i, b]), int(ph[i + 1, b])
-            if c == Phase.FLIGHT:
-                kind = "liftoff"
-            elif a == Phase.FLIGHT:
-                kind = "impact"
-            else:
-                kind = "slip" if c == Phase.SLIP else "stick"
-            if kind in ("slip", "stick"):
-                y0, y1 = cur["speed"][i, b] - self.stick, cur["speed"][i + 1, b] - self.stick
-            elif cur["pen"][i, b] * cur["pen"][i + 1, b] < 0:
-                y0, y1 = cur["pen"][i, b], cur["pen"][i + 1, b]
-            else:
-                y0, y1 = cur["N"][i, b], cur["N"][i + 1, b]
-            w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+            kind, w = phase_event(int(ph[i, b]), int(ph[i + 1, b]), cur["speed"][i:i + 2, b],
+                                  cur["pen"][i:i + 2, b], cur["N"][i:i + 2, b], self.stick)
             self.events.append({
                 "t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]), "kind": kind,
                 "bearing": self.names[b], "N_after": float(cur["N"][i + 1, b]),

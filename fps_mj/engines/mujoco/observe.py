@@ -102,6 +102,45 @@ def contact_arrays(sd: np.ndarray, slot: int, fields: dict[str, slice]):
             s[:, :, fields["normal"]], s[:, :, fields["tangent"]])
 
 
+def phase_event(before: int, after: int, speed, pen, N, stick_speed: float
+                ) -> tuple[str, float]:
+    """The event of a phase change between two consecutive steps, and where it lies.
+
+    Parameters
+    ----------
+    before, after : int
+        :class:`~fps_mj.core.results.Phase` codes of the two steps.
+    speed, pen, N : pairs
+        The slip speed [m/s], the pivot's penetration of its sphere [m] and the normal force
+        [N] at the two steps.
+    stick_speed : float
+        Slip speed below which the phase is stick [m/s].
+
+    Returns
+    -------
+    kind : {"liftoff", "impact", "slip", "stick"}
+    w : float
+        Fraction of the step at which it happens, by linear interpolation: stick and slip where
+        the slip speed crosses ``stick_speed``; liftoff and impact where the penetration
+        crosses zero, or, where it does not change sign (facet sag, or a contact whose force
+        reached zero while still touching), where the contact force does.
+    """
+    if after == Phase.FLIGHT:
+        kind = "liftoff"
+    elif before == Phase.FLIGHT:
+        kind = "impact"
+    else:
+        kind = "slip" if after == Phase.SLIP else "stick"
+    if kind in ("slip", "stick"):
+        y0, y1 = speed[0] - stick_speed, speed[1] - stick_speed
+    elif pen[0] * pen[1] < 0:
+        y0, y1 = pen[0], pen[1]
+    else:
+        y0, y1 = N[0], N[1]
+    w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+    return kind, w
+
+
 class Accumulator:
     """Output samples, per-step peaks and energy terms."""
 
@@ -296,21 +335,9 @@ class Accumulator:
         self._prev = {k: v[-1:] for k, v in cur.items()}
         ph = cur["phase"]
         for i in np.flatnonzero(ph[1:] != ph[:-1]):
-            a, b = int(ph[i]), int(ph[i + 1])
-            if b == Phase.FLIGHT:
-                kind = "liftoff"
-            elif a == Phase.FLIGHT:
-                kind = "impact"
-            else:
-                kind = "slip" if b == Phase.SLIP else "stick"
-            if kind in ("slip", "stick"):
-                y0, y1 = cur["speed"][i] - self.settings.stick_speed, \
-                    cur["speed"][i + 1] - self.settings.stick_speed
-            elif cur["pen"][i] * cur["pen"][i + 1] < 0:
-                y0, y1 = cur["pen"][i], cur["pen"][i + 1]
-            else:
-                y0, y1 = cur["N"][i], cur["N"][i + 1]
-            w = float(np.clip(y0 / (y0 - y1), 0.0, 1.0)) if y0 != y1 else 1.0
+            kind, w = phase_event(int(ph[i]), int(ph[i + 1]), cur["speed"][i:i + 2],
+                                  cur["pen"][i:i + 2], cur["N"][i:i + 2],
+                                  self.settings.stick_speed)
             ub = (1 - w) * cur["ub"][i] + w * cur["ub"][i + 1]
             self.events.append({"t": float((1 - w) * cur["t"][i] + w * cur["t"][i + 1]),
                                 "kind": kind, "ub_x": float(ub[0]), "ub_y": float(ub[1])})

@@ -76,6 +76,22 @@ class RolloutStepper:
 
 
 @functools.lru_cache(maxsize=1)
+def _c_mj_step():
+    """MuJoCo's own ``mj_step(m, d)`` from the library the bindings loaded, as a ctypes
+    function the compiled loops call with the models' and datas' addresses."""
+    import ctypes
+    import glob
+    import os
+
+    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
+                                             "libmujoco*.so*")))[0]
+    step = ctypes.CDLL(lib_path).mj_step
+    step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    step.restype = None
+    return step
+
+
+@functools.lru_cache(maxsize=1)
 def tangent_kernel():
     """The compiled stepping loop of the tangent-plane dish (numba, calling ``mj_step``).
 
@@ -95,17 +111,9 @@ def tangent_kernel():
       constraint solve that makes ``v_{k+1}`` has the coefficient of ``v_k``: a lag of one step;
     - the restrainer ring (``rim[0] >= 0``): its plane moved to the slider's azimuth.
     """
-    import ctypes
-    import glob
-    import os
-
     import numba
 
-    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
-                                             "libmujoco*.so*")))[0]
-    step = ctypes.CDLL(lib_path).mj_step
-    step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    step.restype = None
+    step = _c_mj_step()
 
     @numba.njit(nogil=True, cache=True)
     def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
@@ -216,17 +224,9 @@ def multi_tangent_kernel():
     displacements from it), then the step's inertial forces are written and ``mj_step`` runs.
     A separate function, so that the single-storey path (and its golden numbers) is untouched.
     """
-    import ctypes
-    import glob
-    import os
-
     import numba
 
-    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
-                                             "libmujoco*.so*")))[0]
-    step = ctypes.CDLL(lib_path).mj_step
-    step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    step.restype = None
+    step = _c_mj_step()
 
     @numba.njit(nogil=True, cache=True)
     def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
