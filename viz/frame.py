@@ -58,9 +58,10 @@ from .recording import (
     PHASE_COLORS,
     RUN_COLORS,
     VizError,
-    _check_runs,
-    _strips_array,
+    check_runs,
     dish_mesh,
+    log_event_markers,
+    strips_array,
     time_column,
 )
 
@@ -241,7 +242,7 @@ def frame_label(res) -> str:
 
 
 def _check_frame_runs(runs) -> None:
-    _check_runs(runs)
+    check_runs(runs)
     for name, res in runs:
         if getattr(res, "node_u", None) is None:
             raise VizError(f"run {name!r} has no node displacements (FrameResult.node_u): "
@@ -392,7 +393,7 @@ def log_frame_run(rec, res, structure: FrameStructure, *, name: str, color, mag:
     rec.log(f"{w}/members", rr.LineStrips3D.from_fields(colors=[color], radii=[-2.5]),
             static=True)
     rec.send_columns(f"{w}/members", indexes=[time], columns=rr.LineStrips3D.columns(
-        strips=_strips_array(seg.reshape(-1, 3), np.arange(0, 2 * ne * n + 1, 2))
+        strips=strips_array(seg.reshape(-1, 3), np.arange(0, 2 * ne * n + 1, 2))
     ).partition(lengths=np.full(n, ne)))
     # sliders: one radius above the drawn bearing node, along the dish normal
     bidx = [names.index(b.node) for b in structure.bearings]
@@ -434,15 +435,10 @@ def log_frame_run(rec, res, structure: FrameStructure, *, name: str, color, mag:
     for k, b in enumerate(bnames):
         _series(rec, f"{root}/plots/N_over_W/{b}", time, res.N[:, k] / res.W[k],
                 name=f"{label} N{b}/W{b}", color=color)
-        for kind, (marker, mcolor) in MARKED_EVENTS.items():
-            te = np.array([e["t"] for e in _flight_events(res, b) if e["kind"] == kind])
-            if not te.size:
-                continue
-            path = f"{root}/plots/events/{b}/{kind}"
-            rec.log(path, rr.SeriesPoints(names=[f"{label} {kind} {b}"], markers=[marker],
-                                          colors=[mcolor], marker_sizes=[5.0]), static=True)
-            rec.send_columns(path, indexes=[time_column(te)],
-                             columns=rr.Scalars.columns(scalars=np.zeros(te.size)))
+        for kind in MARKED_EVENTS:
+            log_event_markers(rec, f"{root}/plots/events/{b}/{kind}", f"{label} {kind} {b}",
+                              kind, [e["t"] for e in _flight_events(res, b)
+                                     if e["kind"] == kind])
         _log_phase(rec, f"{root}/phase/{b}", t, ph[:, k])
     for k, c in enumerate(res.column_names):
         _series(rec, f"{root}/plots/column_shear/{c}", time,

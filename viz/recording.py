@@ -316,7 +316,7 @@ def gap_above_dish(q: np.ndarray, R: float) -> np.ndarray:
 def contents(runs: Sequence[tuple[str, SimulationResult]], structure: Structure, *,
              plan_radius: float | None = None) -> Contents:
     """What :func:`log_runs` will log for ``runs`` (see :class:`Contents`)."""
-    _check_runs(runs)
+    check_runs(runs)
     plots: dict = {}
     markers = []
     flight = False
@@ -521,12 +521,12 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     rec.log(f"{w}/columns", rr.LineStrips3D.from_fields(colors=[color], radii=[0.006]),
             static=True)
     rec.send_columns(f"{w}/columns", indexes=[time], columns=rr.LineStrips3D.columns(
-        strips=_strips_array(cols.reshape(-1, 3), np.arange(0, 8 * n + 1, 2))
+        strips=strips_array(cols.reshape(-1, 3), np.arange(0, 8 * n + 1, 2))
     ).partition(lengths=np.full(n, 4)))
     post = np.stack([slider, base - BASE_HALF_SIZE[2] * up], axis=1)  # n x 2 x 3
     rec.log(f"{w}/post", rr.LineStrips3D.from_fields(colors=[color], radii=[0.01]), static=True)
     rec.send_columns(f"{w}/post", indexes=[time], columns=rr.LineStrips3D.columns(
-        strips=_strips_array(post.reshape(-1, 3), np.arange(0, 2 * n + 1, 2))))
+        strips=strips_array(post.reshape(-1, 3), np.arange(0, 2 * n + 1, 2))))
     t_trail, strips = _growing_trail(t, q_draw + TRAIL_LIFT * normal)
     rec.log(f"{w}/trail", rr.LineStrips3D.from_fields(colors=[color], radii=[TRAIL_WIDTH]),
             static=True)
@@ -587,7 +587,7 @@ def _check_name(name: str) -> None:
                        f"got {name!r}")
 
 
-def _check_runs(runs) -> None:
+def check_runs(runs) -> None:
     if not runs:
         raise VizError("runs must hold at least one (name, result) pair, got none")
     names = [n for n, _ in runs]
@@ -636,7 +636,7 @@ def _growing_trail(t: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, object]:
     j = np.arange(offsets[-1]) - np.repeat(offsets[:-1], counts)  # position within the row
     last = j == np.repeat(counts - 1, counts)
     idx = np.where(last, np.repeat(upd, counts), vert[np.minimum(j, len(vert) - 1)])
-    return t[upd], _strips_array(p[idx], offsets)
+    return t[upd], strips_array(p[idx], offsets)
 
 
 def _recent_trail(t: np.ndarray, p: np.ndarray, window: float) -> tuple[np.ndarray, object]:
@@ -650,10 +650,10 @@ def _recent_trail(t: np.ndarray, p: np.ndarray, window: float) -> tuple[np.ndarr
     counts = upd - first + 1
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
     idx = np.repeat(first, counts) + (np.arange(offsets[-1]) - np.repeat(offsets[:-1], counts))
-    return t[upd], _strips_array(p[idx], offsets)
+    return t[upd], strips_array(p[idx], offsets)
 
 
-def _strips_array(points: np.ndarray, offsets: np.ndarray):
+def strips_array(points: np.ndarray, offsets: np.ndarray):
     """Line strips as one arrow array of rerun's LineStrip3D type: strip k is
     ``points[offsets[k]:offsets[k + 1]]`` ((m x 3) points, (k + 1,) offsets). Vectorised:
     rerun's own conversion loops over the strips in Python."""
@@ -718,18 +718,25 @@ def event_rows(result: SimulationResult) -> list[tuple[float, str]]:
     return rows
 
 
+def log_event_markers(rec, path: str, name: str, kind: str, times) -> None:
+    """The liftoff or impact markers (``kind`` of :data:`MARKED_EVENTS`) at ``times`` [s] on
+    an N/W plot, at N = 0: a liftoff is where N reaches zero, an impact where it leaves it.
+    Nothing is logged when there are none."""
+    te = np.asarray(times, dtype=float)
+    if not te.size:
+        return
+    marker, color = MARKED_EVENTS[kind]
+    rec.log(path, rr.SeriesPoints(names=[name], markers=[marker], colors=[color],
+                                  marker_sizes=[5.0]), static=True)
+    rec.send_columns(path, indexes=[time_column(te)],
+                     columns=rr.Scalars.columns(scalars=np.zeros(te.size)))
+
+
 def _log_events(rec, root, result) -> None:
     events = flight_events(result)
-    for kind, (marker, color) in MARKED_EVENTS.items():
-        te = np.array([e["t"] for e in events if e["kind"] == kind], dtype=float)
-        if not te.size:
-            continue
-        path = f"{root}/plots/events/{kind}"
-        rec.log(path, rr.SeriesPoints(names=[f"{run_label(result)} {kind}"], markers=[marker],
-                                      colors=[color], marker_sizes=[5.0]), static=True)
-        # Both happen at N = 0: a liftoff is where N reaches zero, an impact where it leaves it.
-        rec.send_columns(path, indexes=[time_column(te)],
-                         columns=rr.Scalars.columns(scalars=np.zeros(te.size)))
+    for kind in MARKED_EVENTS:
+        log_event_markers(rec, f"{root}/plots/events/{kind}", f"{run_label(result)} {kind}",
+                          kind, [e["t"] for e in events if e["kind"] == kind])
     rows = event_rows(result)
     if rows:
         rec.send_columns(f"{root}/events", indexes=[time_column([t for t, _ in rows])],
