@@ -135,32 +135,45 @@ class RunSpec:
                              value=self.engine)
 
     def to_dict(self) -> dict:
-        """Flat, JSON-able description: the run's fields, the structure's and the motion's
-        (by name), and the settings that differ from the engine's defaults as
-        ``"<engine>.<name>"``."""
-        out = {"engine": self.engine, "case": self.case}
-        out.update({p.name: getattr(self.structure, p.name)
-                    for p in describe(type(self.structure))})
+        """Flat, JSON-able description (:func:`run_description`): the run's fields, the
+        structure's and the motion's (the record by its name), and the settings that differ
+        from the engine's defaults as ``"<engine>.<name>"``."""
+        structure = {p.name: getattr(self.structure, p.name)
+                     for p in describe(type(self.structure))}
         if not isinstance(self.structure, Structure):
             # a building described as data (fps_mj.core.frame): its name and a hash of it
-            out["structure"] = getattr(self.structure, "name", type(self.structure).__name__)
-            out["structure_hash"] = hashlib.sha256(
+            structure["structure"] = getattr(self.structure, "name",
+                                             type(self.structure).__name__)
+            structure["structure_hash"] = hashlib.sha256(
                 repr(self.structure).encode()).hexdigest()[:16]
-        out.update({p.name: getattr(self.motion, p.name) for p in describe(MotionSpec)})
-        out["record"] = self.motion.name
-        out["ub0"] = self.ub0
-        out["output_dt"] = self.output_dt
+        changed = {}
         if self.settings is not None:
             default = type(self.settings)()
-            for f in dataclasses.fields(self.settings):
-                v = getattr(self.settings, f.name)
-                if v != getattr(default, f.name):
-                    out[f"{self.engine}.{f.name}"] = list(v) if isinstance(v, tuple) else v
-        return out
+            changed = {f.name: getattr(self.settings, f.name)
+                       for f in dataclasses.fields(self.settings)
+                       if getattr(self.settings, f.name) != getattr(default, f.name)}
+        return run_description(
+            engine=self.engine, case=self.case, structure=structure,
+            motion={p.name: getattr(self.motion, p.name) for p in describe(MotionSpec)},
+            record=self.motion.name, ub0=self.ub0, output_dt=self.output_dt,
+            settings=changed)
 
     def key(self) -> str:
         """Stable hash of :meth:`to_dict` (the sweep's row key); floats by their repr."""
         return key_of(self.to_dict())
+
+
+def run_description(*, engine: str, case, structure: dict, motion: dict, record: str,
+                    ub0, output_dt, settings: dict) -> dict:
+    """The flat description :meth:`RunSpec.key` hashes, from its parts as plain values: the
+    structure's and the motion's parameters by name, the record's name, and the engine
+    settings given (``"<engine>.<name>"``). A sweep also describes with it a row whose values
+    make no valid RunSpec."""
+    out = {"engine": engine, "case": case, **structure, **motion, "record": record,
+           "ub0": ub0, "output_dt": output_dt}
+    out.update({f"{engine}.{k}": list(v) if isinstance(v, tuple) else v
+                for k, v in settings.items()})
+    return out
 
 
 def key_of(description: dict) -> str:

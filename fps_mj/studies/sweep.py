@@ -53,7 +53,7 @@ from fps_mj import engines as _engines
 from fps_mj.core.errors import InputError
 from fps_mj.core.params import describe
 from fps_mj.core.results import PEAK_KEYS, Status, atomic_write_text, capacity_time
-from fps_mj.core.runspec import MotionSpec, RunSpec, key_of, sweepable
+from fps_mj.core.runspec import MotionSpec, RunSpec, key_of, run_description, sweepable
 from fps_mj.core.structure import Structure
 
 __all__ = [
@@ -511,13 +511,17 @@ def run_key(run: dict) -> str:
         return run_spec(run).key()
     except InputError:
         engine = run["engine"]
-        desc = {"engine": engine, "case": run["case"] if engine != "mujoco" else None,
-                **{k: run[k] for k in (*_CORE, *_STRUCTURE_PARAMS)},
-                "record": run["record"], "components": run["components"],
-                **{k: run[k] for k in (*_MOTION_PARAMS, "ub0", "output_dt")},
-                **{k: v for k, v in run.items() if k.startswith(engine + ".")
-                   and v is not None}}
-        return key_of(desc)
+        structure = {k: run[k] for k in (*_CORE, *_STRUCTURE_PARAMS)}
+        if run.get("structure") not in (None, SINGLE_STOREY):
+            structure["structure"] = run["structure"]
+        return key_of(run_description(
+            engine=engine, case=run["case"] if _engines.get(engine).cases() else None,
+            structure=structure,
+            motion={"record": run["record_spec"], "components": run["components"],
+                    **{k: run[k] for k in _MOTION_PARAMS}},
+            record=run["record"], ub0=run["ub0"], output_dt=run["output_dt"],
+            settings={k.split(".", 1)[1]: v for k, v in run.items()
+                      if k.startswith(engine + ".") and v is not None}))
 
 
 def expand_runs(spec: SweepSpec) -> list[dict]:
