@@ -585,8 +585,6 @@ class FrameSession:
                      nstep, m, stiffness, energy)
 
 
-
-
 def simulate_frame(structure: FrameStructure, motion, *, ub0: float = 0.0,
                    output_dt: float = 0.005, settings: MujocoSettings | None = None,
                    stiffness: str = "tendons") -> FrameResult:
