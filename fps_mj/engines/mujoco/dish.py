@@ -97,18 +97,16 @@ def cap_facets(*, radius: float, zc: float, plan_radius: float, facet_size: floa
     # lattice: vertex (i, j) at x = (i + j/2) h, y = j row; shift so an up-triangle's centroid
     # ((0,0), (h,0), (h/2,row)) -> centroid (h/2, row/3) lands at the origin.
     n = int(math.ceil(plan_radius / row)) + 2
-    tris = []
-    for j in range(-n, n + 1):
-        for i in range(-2 * n, 2 * n + 1):
-            x0 = (i + j / 2) * h - h / 2
-            y0 = j * row - row / 3
-            up = ((x0, y0), (x0 + h, y0), (x0 + h / 2, y0 + row))
-            down = ((x0 + h, y0), (x0 + 1.5 * h, y0 + row), (x0 + h / 2, y0 + row))
-            for tri in (up, down):
-                p = np.array(tri)
-                if np.all(np.hypot(p[:, 0], p[:, 1]) <= plan_radius):
-                    tris.append(p)
-    tris = np.array(tris)
+    # every (j, i) lattice cell in row-major order, its up- and down-triangle in turn
+    jj, ii = np.meshgrid(np.arange(-n, n + 1), np.arange(-2 * n, 2 * n + 1), indexing="ij")
+    x0 = ((ii + jj / 2) * h - h / 2).ravel()
+    y0 = (jj * row - row / 3).ravel()
+    up = np.stack([np.stack([x0, y0], -1), np.stack([x0 + h, y0], -1),
+                   np.stack([x0 + h / 2, y0 + row], -1)], axis=1)
+    down = np.stack([np.stack([x0 + h, y0], -1), np.stack([x0 + 1.5 * h, y0 + row], -1),
+                     np.stack([x0 + h / 2, y0 + row], -1)], axis=1)
+    tris = np.stack([up, down], axis=1).reshape(-1, 3, 2)
+    tris = tris[np.all(np.hypot(tris[..., 0], tris[..., 1]) <= plan_radius, axis=1)]
     z = _sphere_z(tris[..., 0], tris[..., 1], radius=radius, zc=zc)
     return np.concatenate([tris, z[..., None]], axis=-1)
 
