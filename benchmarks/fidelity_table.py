@@ -20,7 +20,9 @@ of a 0.3 m/s drop (the contact mapping's e = 0.9). Errors are scored against the
 ``fps-mj validate`` (issue 4: |ub| 2 %, V 3 %, N 3 %, NRMSE of ub 5 %; uplift time 10 %, impact
 N 15 %), applied to every scenario of the set. The default settings are chosen by the rule of
 issue 4: of the settings whose runs all succeed and that run Corralitos xyz (T0 = 0.5 s) at
-least 50x faster than real time, the one with the smallest worst error/tolerance ratio.
+least 50x faster than real time, the one with the smallest worst error/tolerance ratio; of
+those tied with it, issue 13 takes the longest time step whose contact dynamics stay within
+half their tolerances (:func:`choose_default`).
 
 ``--quick`` runs a few settings on three scenarios (for iteration); the full table takes
 several minutes on one core. The table is written as markdown (with the date, the machine and
@@ -110,7 +112,7 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
     """(group, label, settings): one change at a time from the default."""
     S = me.MujocoSettings
     full = [
-        ("default", "tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, "
+        ("default", "tangent dish, sphere r_s 0.2 m, 1 ms, Euler, Newton, d 0.01, "
                     "impratio 1e4, friction relaxation 1 step", S()),
         ("dish", "facets h 0.04 R (previous default)", S(dish="facets")),
         ("dish", "facets h 0.02 R", S(dish="facets", facet_size=0.02)),
@@ -125,11 +127,11 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
         ("slider", "tangent dish, lens slider (articulated)", S(slider="lentil")),
         ("slider", "tangent dish, slider r_s 0.05 m", S(slider_radius=0.05)),
         ("step", "timestep 0.25 ms", S(timestep=2.5e-4)),
-        ("step", "timestep 1 ms", S(timestep=1e-3)),
+        ("step", "timestep 0.5 ms (previous default)", S(timestep=5e-4)),
         ("step", "timestep 2 ms", S(timestep=2e-3)),
         ("integrator", "implicitfast", S(integrator="implicitfast")),
         ("integrator", "RK4", S(integrator="RK4")),
-        ("integrator", "implicitfast, 1 ms", S(integrator="implicitfast", timestep=1e-3)),
+        ("integrator", "implicitfast, 0.5 ms", S(integrator="implicitfast", timestep=5e-4)),
         ("solver", "CG", S(solver="CG")),
         ("solver", "Newton, 3 iterations, tol 1e-6", S(iterations=3, tolerance=1e-6)),
         ("solref", "impedance d 0.001", S(impedance=0.001)),
@@ -151,9 +153,10 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
         ("friction", "impratio 1e4, noslip 10", S(noslip_iterations=10)),
     ]
     if quick:
-        keep = {"tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, impratio 1e4, "
+        keep = {"tangent dish, sphere r_s 0.2 m, 1 ms, Euler, Newton, d 0.01, impratio 1e4, "
                 "friction relaxation 1 step",
-                "facets h 0.04 R (previous default)", "timestep 1 ms", "impratio 10"}
+                "facets h 0.04 R (previous default)", "timestep 0.5 ms (previous default)",
+                "impratio 10"}
         return [x for x in full if x[1] in keep]
     return full
 
@@ -335,21 +338,40 @@ def _contact_dynamics_ratio(res: dict) -> float:
                 for k, v in r["errors"].items()), default=math.inf)
 
 
-def choose_default(table):
-    """Issue 4's rule: the most accurate eligible setting.
+#: Issue 13: a tied setting is only taken for its longer step if its contact dynamics (uplift
+#: time, impact N against the gap model) stay within this fraction of their tolerances.
+CONTACT_DYNAMICS_MAX = 0.5
 
-    Most accurate: the smallest worst error/tolerance over the set, then the smallest mean;
-    settings within ``TIE_WORST`` and ``TIE_MEAN`` of the best on both are tied, and among
-    them the one with the most accurate contact dynamics (gap-model checks) is chosen.
-    """
+
+def _tied(table):
+    """The eligible settings tied on accuracy with the best (``TIE_WORST``, ``TIE_MEAN``)."""
     ok = [x for x in table if eligible(x[3], x[4])]  # (group, label, settings, summary, res)
     if not ok:
-        return None
+        return []
     best_w = min(x[3]["ratio"] for x in ok)
     best_m = min(x[3]["mean_ratio"] for x in ok)
-    tied = [x for x in ok if x[3]["ratio"] <= best_w + TIE_WORST
+    return [x for x in ok if x[3]["ratio"] <= best_w + TIE_WORST
             and x[3]["mean_ratio"] <= best_m + TIE_MEAN]
-    return min(tied, key=lambda x: _contact_dynamics_ratio(x[4]))
+
+
+def choose_default(table):
+    """Issue 4's rule with issue 13's step criterion.
+
+    Issue 4: the most accurate eligible setting. Most accurate: the smallest worst
+    error/tolerance over the set, then the smallest mean; settings within ``TIE_WORST`` and
+    ``TIE_MEAN`` of the best on both are tied. Issue 13 (studies of thousands of runs): of the
+    tied settings whose contact dynamics stay within ``CONTACT_DYNAMICS_MAX`` of their
+    tolerances, those with the longest time step (the fewest steps per simulated second, a
+    property of the setting rather than a noisy timing), and among them the one with the most
+    accurate contact dynamics (gap-model checks).
+    """
+    tied = _tied(table)
+    if not tied:
+        return None
+    fit = [x for x in tied if _contact_dynamics_ratio(x[4]) <= CONTACT_DYNAMICS_MAX] or tied
+    longest = max(x[2].timestep for x in fit)
+    return min((x for x in fit if x[2].timestep == longest),
+               key=lambda x: _contact_dynamics_ratio(x[4]))
 
 
 # --- markdown --------------------------------------------------------------------------------
@@ -499,13 +521,10 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
               "of µm against a 100 µm static deflection, at 30–150 µs per step.", ""]
     L += ["## Choice of the defaults", ""]
     if chosen is not None:
-        ok = [x for x in table if eligible(x[3], x[4])]
-        bw = min(x[3]["ratio"] for x in ok)
-        bm = min(x[3]["mean_ratio"] for x in ok)
         tied_text = "; ".join(
-            f"{x[1]} (worst {x[3]['ratio']:.3f}, mean {x[3]['mean_ratio']:.3f}, contact "
-            f"dynamics {_contact_dynamics_ratio(x[4]):.3f})" for x in ok
-            if x[3]["ratio"] <= bw + TIE_WORST and x[3]["mean_ratio"] <= bm + TIE_MEAN)
+            f"{x[1]} ({1e3 * x[2].timestep:g} ms, worst {x[3]['ratio']:.3f}, mean "
+            f"{x[3]['mean_ratio']:.3f}, contact dynamics {_contact_dynamics_ratio(x[4]):.3f})"
+            for x in _tied(table))
     if chosen is None:
         L.append(f"No setting reached {REAL_TIME_TARGET:.0f}x real time with all runs "
                  "successful.")
@@ -517,8 +536,11 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
                  f"smallest worst error/tolerance, then the smallest mean error/tolerance; "
                  f"settings within {TIE_WORST} (worst) and {TIE_MEAN} (mean) of the best are "
                  f"tied (the worst sits at the gap model's own floor against case IV, the "
-                 f"*for scale* row), and of those the one whose contact dynamics (uplift time "
-                 f"and impact N against the gap model) are the most accurate. Tied: "
+                 f"*for scale* row). Issue 13 (studies of thousands of runs): of the tied "
+                 f"settings whose contact dynamics (uplift time and impact N against the gap "
+                 f"model) stay within {CONTACT_DYNAMICS_MAX} of their tolerances, those with "
+                 f"the longest time step, and of those the one whose contact dynamics are the "
+                 f"most accurate. Tied: "
                  f"{tied_text}. Chosen: **{chosen[1]}** "
                  f"(worst/tol {chosen[3]['ratio']:.2f}, {chosen[3]['rt']:.0f}x real time).")
     L.append("")
@@ -552,9 +574,12 @@ def study_settings() -> list[tuple[str, str, float, me.MujocoSettings]]:
 
     Resolution: the facet side or grid spacing h [m] (R = 1 m in every scenario, so h/R is the
     same number); for the SDF bowl the number of starting points (or iterations); NaN for the
-    exact tangent plane. Everything else is the default (sphere slider r_s 0.2 m, 0.5 ms).
+    exact tangent plane. Everything else is the default (sphere slider r_s 0.2 m), but the step:
+    0.5 ms, the default when the study was made (its section of docs/fidelity.md says so).
     """
-    S = me.MujocoSettings
+    def S(**kw):
+        return me.MujocoSettings(timestep=5e-4, **kw)
+
     out = [("tangent", "tangent plane (exact sphere at the slider; default)", math.nan, S())]
     for h in (0.08, 0.04, 0.02, 0.01):
         out.append(("facets", f"facets h {h:g} R", h, S(dish="facets", facet_size=h)))

@@ -105,7 +105,7 @@ def test_rim_impact_conserves_momentum_and_gives_its_restitution(engine):
     if engine == "reference":
         r = rs.simulate(s, motion, case="I", output_dt=1e-5)
     else:
-        r = mujoco_simulate(s, motion, output_dt=0.0005)
+        r = mujoco_simulate(s, motion, output_dt=0.001)
     assert r.success, r.message
     kinds = [e["kind"] for e in r.events]
     assert kinds.count("rim_impact") == 1 and kinds.count("rim_release") == 1

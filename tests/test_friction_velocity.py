@@ -152,7 +152,7 @@ def test_free_vibration_rebounds_match_an_independent_scipy_pendulum():
     got_ref = [e["ub_x"] for e in ref.events]
     assert len(got_ref) == len(want)
     np.testing.assert_allclose(got_ref, want, rtol=2e-3)
-    mj = mujoco_simulate(s, gm.free(6.0), ub0=0.2, output_dt=0.0005)
+    mj = mujoco_simulate(s, gm.free(6.0), ub0=0.2, output_dt=0.001)
     x = mj.ub[:, 0]
     i = np.flatnonzero((np.abs(x[1:-1]) >= np.abs(x[:-2])) & (np.abs(x[1:-1]) > np.abs(x[2:])))
     ext = x[i + 1]

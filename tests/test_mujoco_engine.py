@@ -155,7 +155,7 @@ def test_hfield_initial_gap_comes_from_mujoco_collision():
 
 def measure_free_vibration(settings=None):
     s = Structure(T0=0.0, mu=0.03, R=1.0)
-    r = me.simulate(s, ground_motion.free(1.3, dt=0.005), ub0=0.2, output_dt=0.0005,
+    r = me.simulate(s, ground_motion.free(1.3, dt=0.005), ub0=0.2, output_dt=0.001,
                     settings=settings)
     assert r.success, r.message
     win = (r.t > 0.8) & (r.t < 1.2)
@@ -181,7 +181,7 @@ def measure_breakaway(settings=None, mu=0.07):
     rate = 1.5 * mu * G / T  # reaches 1.5 mu g at T: slow against the 2 s pendulum period
     a = np.zeros((t.size, 3))
     a[:, 0] = rate * t
-    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.0005)
+    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.001)
     assert r.success, r.message
     # breakaway located from the kinematics after it: with the demand growing at ``rate`` past
     # mu g, the slip speed grows as rate (t - t_b)^2 / 2, so the first sample above v_th
@@ -235,14 +235,20 @@ def measure_sliding_friction(settings=None):
     a = np.zeros((t.size, 3))
     a[:, 0] = 0.3 * G * np.cos(w * t)
     a[:, 1] = 0.3 * G * np.sin(w * t)
-    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=0.005)
+    # every step is an output sample: a step's contact force (row k, from the state before
+    # the step) is solved against the velocity at its end (row k + 1)
+    h = (settings or me.MujocoSettings()).timestep
+    r = me.simulate(s, _motion(a, dt), settings=settings, output_dt=h)
     assert r.success, r.message
     speed = np.linalg.norm(r.vb, axis=1)
     sel = (r.phase == int(Phase.SLIP)) & (speed > 0.02) & (r.t > 0.5)
+    sel[-1] = False
     ratio = np.linalg.norm(r.f_mu[sel], axis=1) / (s.mu * r.N[sel])
-    # direction: the friction force opposes the slip velocity relative to the (fixed) dish
-    cos = (r.f_mu[sel] * r.vb[sel]).sum(axis=1) / (
-        np.linalg.norm(r.f_mu[sel], axis=1) * np.linalg.norm(r.vb[sel], axis=1))
+    # direction: the friction force opposes the slip velocity relative to the (fixed) dish,
+    # the velocity its step ends with (MuJoCo's constraint solve is implicit in it)
+    v_end = r.vb[1:][sel[:-1]]
+    cos = (r.f_mu[sel] * v_end).sum(axis=1) / (
+        np.linalg.norm(r.f_mu[sel], axis=1) * np.linalg.norm(v_end, axis=1))
     measure_sliding_friction.cos = cos
     return ratio, np.ptp(r.ub[sel, 1])
 
@@ -290,7 +296,7 @@ def flight_closed_form(amp_g: float, period: float) -> tuple[float, float]:
 def measure_uplift(settings=None, amp_g=1.5, period=0.5):
     s = Structure(T0=0.0)
     motion = ground_motion.pulse("z", amp_g, period, duration=1.0, dt=period / 500)
-    r = me.simulate(s, motion, settings=settings, output_dt=0.0005)
+    r = me.simulate(s, motion, settings=settings, output_dt=0.001)
     assert r.success, r.message
     t1, t2 = flight_closed_form(amp_g, period)
     fl = r.phase == int(Phase.FLIGHT)

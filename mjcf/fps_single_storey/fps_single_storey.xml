@@ -1,7 +1,7 @@
 <mujoco model="fps_single_storey">
   <compiler angle="radian"/>
 
-  <option timestep="0.0005" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
+  <option timestep="0.001" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
     <flag autoreset="disable" island="disable"/>
   </option>
 
@@ -44,7 +44,7 @@
   </worldbody>
 
   <contact>
-    <pair geom1="dish" geom2="slider" name="slider_dish" friction="0.07 0.07 0 0 0" solref="-582714 -124.72" solreffriction="0 -20" solimp="0.01 0.01"/>
+    <pair geom1="dish" geom2="slider" name="slider_dish" friction="0.07 0.07 0 0 0" solref="-582714 -124.72" solreffriction="0 -10" solimp="0.01 0.01"/>
     <exclude body1="dish" body2="base"/>
   </contact>
 

@@ -1,7 +1,7 @@
 <mujoco model="fps_single_storey_facets">
   <compiler angle="radian"/>
 
-  <option timestep="0.0005" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
+  <option timestep="0.001" impratio="10000" tolerance="1e-10" cone="elliptic" iterations="50">
     <flag autoreset="disable" island="disable"/>
   </option>
 

@@ -85,7 +85,7 @@ class MujocoSettings:
         contacts per geom pair) [-].
     """
 
-    timestep: float = param(5.0e-4, "s", "integration step")
+    timestep: float = param(1.0e-3, "s", "integration step")
     dish: str = param("tangent", "", "dish geometry", choices=DISHES)
     slider: str = param("sphere", "", "slider: point-contact sphere or articulated lens",
                         choices=SLIDERS)
