@@ -102,6 +102,24 @@ def contact_arrays(sd: np.ndarray, slot: int, fields: dict[str, slice]):
             s[:, :, fields["normal"]], s[:, :, fields["tangent"]])
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of two (n x k) arrays (einsum: no (n x k) temporary, and a
+    reduction over a short axis that is several times faster than ``(a * b).sum(axis=1)``)."""
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _norm(a: np.ndarray) -> np.ndarray:
+    """Row-wise Euclidean norms of an (n x k) array."""
+    return np.sqrt(np.einsum("ij,ij->i", a, a))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products over the last axis (of length 3), without numpy.cross's set-up cost."""
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+
+
 def phase_event(before: int, after: int, speed, pen, N, stick_speed: float
                 ) -> tuple[str, float]:
     """The event of a phase change between two consecutive steps, and where it lies.
@@ -180,13 +198,14 @@ class Accumulator:
             ud = qvel[:, idx.col_v]
         fc, dist, nrm, t1 = contact_arrays(sd[:, idx.sens], idx.sens_slot,
                                             idx.sens_fields)
-        t2 = np.cross(nrm, t1)
+        t2 = _cross(nrm, t1)
         # the sensor's contact-frame force is that of the slider (its geom1) on the dish, the
         # normal pointing from the slider into the dish: the force on the slider is minus it
         N_i = fc[:, :, 0]
         active = N_i != 0
-        F_n = -(N_i[..., None] * nrm).sum(axis=1)
-        F_t = -(fc[:, :, 1:2] * t1 + fc[:, :, 2:3] * t2).sum(axis=1)
+        F_n = -np.einsum("ns,nsk->nk", N_i, nrm)
+        F_t = -(np.einsum("ns,nsk->nk", fc[:, :, 1], t1)
+                + np.einsum("ns,nsk->nk", fc[:, :, 2], t2))
         N = N_i.sum(axis=1)
         F = F_n + F_t
         # the restrainer ring's contact (rim "impact", docs/physics.md §9), frictionless: its
@@ -195,7 +214,7 @@ class Accumulator:
         pen_rim = np.zeros(F.shape[0])
         if idx.rim_sens is not None:
             fr, dr, nr, _ = contact_arrays(sd[:, idx.rim_sens], idx.rim_slot, idx.rim_fields)
-            F_rim = -(fr[:, :, 0:1] * nr).sum(axis=1)
+            F_rim = -np.einsum("ns,nsk->nk", fr[:, :, 0], nr)
             pen_rim = np.where(fr[:, 0, 0] != 0, np.maximum(-dr[:, 0], 0.0), 0.0)
             F = F + F_rim
         f = -F[:, :2]  # eq. 3: the force the bearing resists with (on the base: -f)
@@ -207,9 +226,9 @@ class Accumulator:
             V = s.k * u[:, :2] + s.c * ud[:, :2]
         # slip speed: the slider's velocity in the tangent plane of the pivot sphere
         n_hat = self.c0 - ub
-        n_hat /= np.linalg.norm(n_hat, axis=1, keepdims=True)
-        v_t = vb - (vb * n_hat).sum(axis=1, keepdims=True) * n_hat
-        speed = np.linalg.norm(v_t, axis=1)
+        n_hat /= _norm(n_hat)[:, None]
+        v_t = vb - _dot(vb, n_hat)[:, None] * n_hat
+        speed = _norm(v_t)
         phase = np.where(N <= 0, int(Phase.FLIGHT),
                          np.where(speed < self.settings.stick_speed, int(Phase.STICK),
                                   int(Phase.SLIP)))
@@ -279,14 +298,14 @@ class Accumulator:
 
     def _peaks(self, q):
         p = self.p
-        p["ub"] = max(p["ub"], float(np.linalg.norm(q["ub"][:, :2], axis=1).max()))
+        p["ub"] = max(p["ub"], float(np.hypot(q["ub"][:, 0], q["ub"][:, 1]).max()))
         p["ubx"] = max(p["ubx"], float(np.abs(q["ub"][:, 0]).max()))
-        p["V"] = max(p["V"], float(np.linalg.norm(q["V"], axis=1).max()))
-        p["f"] = max(p["f"], float(np.linalg.norm(q["f"], axis=1).max()))
+        p["V"] = max(p["V"], float(np.hypot(q["V"][:, 0], q["V"][:, 1]).max()))
+        p["f"] = max(p["f"], float(np.hypot(q["f"][:, 0], q["f"][:, 1]).max()))
         p["Nmax"] = max(p["Nmax"], float(q["N"].max()))
         p["Nmin"] = min(p["Nmin"], float(q["N"].min()))
         p["uplift"] += float((q["N"] <= 0).sum()) * self.dt
-        rim = np.linalg.norm(q["F_rim"], axis=1)
+        rim = _norm(q["F_rim"])
         p["rimf"] = max(p["rimf"], float(rim.max()))
         p["rim_s"] += float((rim > 0).sum()) * self.dt
 
@@ -300,13 +319,13 @@ class Accumulator:
         v = post[:, 1 + self.nq:]
         vb = v[:, idx.base_v]
         if idx.col_q is None:
-            self.work["input"] += float(-(s.m_total * (ag * vb).sum(axis=1)).sum() * dt)
+            self.work["input"] += float(-(s.m_total * _dot(ag, vb)).sum() * dt)
         else:
             ud = v[:, idx.col_v]
             vs = vb + ud
-            self.work["input"] += float(-(s.m_b * (ag * vb).sum(axis=1)
-                                          + s.m_s * (ag * vs).sum(axis=1)).sum() * dt)
-            self.work["viscous"] += float((s.c * (ud[:, :2] ** 2).sum(axis=1)
+            self.work["input"] += float(-(s.m_b * _dot(ag, vb) + s.m_s * _dot(ag, vs)).sum()
+                                        * dt)
+            self.work["viscous"] += float((s.c * (ud[:, 0] ** 2 + ud[:, 1] ** 2)
                                            + s.cz * ud[:, 2] ** 2).sum() * dt)
         self.work["friction"] += float(-(q["F_t"] * vb).sum() * dt)
         self.work["normal"] += float((q["F_n"] * vb).sum() * dt)
@@ -327,9 +346,9 @@ class Accumulator:
         between the two steps (facet sag, or a contact whose force reached zero while still
         touching), where the contact force does. ``ub_x``, ``ub_y`` are interpolated alike.
         """
-        pen = np.linalg.norm(q["ub"] - self.c0, axis=1) - self.s.R
+        pen = _norm(q["ub"] - self.c0) - self.s.R
         cur = dict(t=q["t"], phase=q["phase"], speed=q["speed"], N=q["N"], pen=pen,
-                   ub=q["ub"][:, :2], rim=np.linalg.norm(q["F_rim"], axis=1))
+                   ub=q["ub"][:, :2], rim=_norm(q["F_rim"]))
         if self._prev is not None:
             cur = {k: np.concatenate([self._prev[k], v]) for k, v in cur.items()}
         self._prev = {k: v[-1:] for k, v in cur.items()}
