@@ -18,11 +18,12 @@ each run with the reference solver (``fps_mj.studies.compare.compare_results``) 
 It also measures, per setting, the creep of a stuck slider under 0.5 mu W and the restitution
 of a 0.3 m/s drop (the contact mapping's e = 0.9). Errors are scored against the tolerances of
 ``fps-mj validate`` (issue 4: |ub| 2 %, V 3 %, N 3 %, NRMSE of ub 5 %; uplift time 10 %, impact
-N 15 %), applied to every scenario of the set. The default settings are chosen by the rule of
-issue 4: of the settings whose runs all succeed and that run Corralitos xyz (T0 = 0.5 s) at
-least 50x faster than real time, the one with the smallest worst error/tolerance ratio; of
-those tied with it, issue 13 takes the longest time step whose contact dynamics stay within
-half their tolerances (:func:`choose_default`).
+N 15 %), applied to every scenario of the set. The default settings are chosen in two stages
+(:func:`choose_default`): issue 4's rule compares the settings at the reference step 0.5 ms
+(of those whose runs all succeed and that run Corralitos xyz, T0 = 0.5 s, at least 50x faster
+than real time, the one with the smallest worst error/tolerance ratio); issue 13's rule then
+takes, for that choice, the longest step that passes every check with its contact dynamics
+within half their tolerances and whose half step passes too.
 
 ``--quick`` runs a few settings on three scenarios (for iteration); the full table takes
 several minutes on one core. The table is written as markdown (with the date, the machine and
@@ -108,12 +109,20 @@ def _cases(quick: bool) -> list[Case]:
     return out
 
 
+#: The step at which the contact and solver settings are compared (issue 4's table): every row
+#: but the step variants runs at it [s]. The default step is chosen afterwards (issue 13).
+REFERENCE_STEP = 5.0e-4
+
+
 def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
-    """(group, label, settings): one change at a time from the default."""
-    S = me.MujocoSettings
+    """(group, label, settings): one change at a time from issue 4's base (the default
+    settings at :data:`REFERENCE_STEP`); the "step" rows vary the step of that base."""
+    def S(**kw):
+        return me.MujocoSettings(**{"timestep": REFERENCE_STEP, **kw})
+
     full = [
-        ("default", "tangent dish, sphere r_s 0.2 m, 1 ms, Euler, Newton, d 0.01, "
-                    "impratio 1e4, friction relaxation 1 step", S()),
+        ("base", "tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, "
+                 "impratio 1e4, friction relaxation 1 step", S()),
         ("dish", "facets h 0.04 R (previous default)", S(dish="facets")),
         ("dish", "facets h 0.02 R", S(dish="facets", facet_size=0.02)),
         ("dish", "facets h 0.04 R, slider r_s 0.05 m", S(dish="facets", slider_radius=0.05)),
@@ -127,11 +136,11 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
         ("slider", "tangent dish, lens slider (articulated)", S(slider="lentil")),
         ("slider", "tangent dish, slider r_s 0.05 m", S(slider_radius=0.05)),
         ("step", "timestep 0.25 ms", S(timestep=2.5e-4)),
-        ("step", "timestep 0.5 ms (previous default)", S(timestep=5e-4)),
+        ("step", "timestep 1 ms", S(timestep=1e-3)),
         ("step", "timestep 2 ms", S(timestep=2e-3)),
         ("integrator", "implicitfast", S(integrator="implicitfast")),
         ("integrator", "RK4", S(integrator="RK4")),
-        ("integrator", "implicitfast, 0.5 ms", S(integrator="implicitfast", timestep=5e-4)),
+        ("integrator", "implicitfast, 1 ms", S(integrator="implicitfast", timestep=1e-3)),
         ("solver", "CG", S(solver="CG")),
         ("solver", "Newton, 3 iterations, tol 1e-6", S(iterations=3, tolerance=1e-6)),
         ("solref", "impedance d 0.001", S(impedance=0.001)),
@@ -153,10 +162,9 @@ def settings_list(quick: bool) -> list[tuple[str, str, me.MujocoSettings]]:
         ("friction", "impratio 1e4, noslip 10", S(noslip_iterations=10)),
     ]
     if quick:
-        keep = {"tangent dish, sphere r_s 0.2 m, 1 ms, Euler, Newton, d 0.01, impratio 1e4, "
+        keep = {"tangent dish, sphere r_s 0.2 m, 0.5 ms, Euler, Newton, d 0.01, impratio 1e4, "
                 "friction relaxation 1 step",
-                "facets h 0.04 R (previous default)", "timestep 0.5 ms (previous default)",
-                "impratio 10"}
+                "facets h 0.04 R (previous default)", "timestep 1 ms", "impratio 10"}
         return [x for x in full if x[1] in keep]
     return full
 
@@ -338,14 +346,11 @@ def _contact_dynamics_ratio(res: dict) -> float:
                 for k, v in r["errors"].items()), default=math.inf)
 
 
-#: Issue 13: a tied setting is only taken for its longer step if its contact dynamics (uplift
-#: time, impact N against the gap model) stay within this fraction of their tolerances.
-CONTACT_DYNAMICS_MAX = 0.5
-
-
 def _tied(table):
-    """The eligible settings tied on accuracy with the best (``TIE_WORST``, ``TIE_MEAN``)."""
-    ok = [x for x in table if eligible(x[3], x[4])]  # (group, label, settings, summary, res)
+    """Issue 4's tie: the eligible settings at :data:`REFERENCE_STEP` within ``TIE_WORST``
+    (worst) and ``TIE_MEAN`` (mean error/tolerance) of the best."""
+    ok = [x for x in table  # (group, label, settings, summary, res)
+          if x[2].timestep == REFERENCE_STEP and eligible(x[3], x[4])]
     if not ok:
         return []
     best_w = min(x[3]["ratio"] for x in ok)
@@ -354,24 +359,49 @@ def _tied(table):
             and x[3]["mean_ratio"] <= best_m + TIE_MEAN]
 
 
-def choose_default(table):
-    """Issue 4's rule with issue 13's step criterion.
+def choose_settings(table):
+    """Issue 4's rule, at :data:`REFERENCE_STEP`: the most accurate eligible setting.
 
-    Issue 4: the most accurate eligible setting. Most accurate: the smallest worst
-    error/tolerance over the set, then the smallest mean; settings within ``TIE_WORST`` and
-    ``TIE_MEAN`` of the best on both are tied. Issue 13 (studies of thousands of runs): of the
-    tied settings whose contact dynamics stay within ``CONTACT_DYNAMICS_MAX`` of their
-    tolerances, those with the longest time step (the fewest steps per simulated second, a
-    property of the setting rather than a noisy timing), and among them the one with the most
-    accurate contact dynamics (gap-model checks).
+    Most accurate: the smallest worst error/tolerance over the set, then the smallest mean;
+    settings within ``TIE_WORST`` and ``TIE_MEAN`` of the best on both are tied, and among
+    them the one with the most accurate contact dynamics (gap-model checks) is chosen.
     """
     tied = _tied(table)
-    if not tied:
+    return min(tied, key=lambda x: _contact_dynamics_ratio(x[4])) if tied else None
+
+
+#: Issue 13: the default step's contact dynamics (uplift time, impact N against the gap
+#: model) must stay within this fraction of their tolerances.
+CONTACT_DYNAMICS_MAX = 0.5
+
+
+def _passes(x) -> bool:
+    return x[3]["ok"] and x[3]["ratio"] < 1.0
+
+
+def choose_step(table, base):
+    """Issue 13's rule: the default time step for the settings ``base`` chose.
+
+    Of the rows that differ from ``base`` in the time step only, those that pass every check
+    with their contact dynamics within ``CONTACT_DYNAMICS_MAX`` of their tolerances, and whose
+    half step (a row of the table) passes every check too (a step that converges, not a
+    coincidence of parameters), the longest: the fewest steps per simulated second, for
+    studies of thousands of runs.
+    """
+    if base is None:
         return None
-    fit = [x for x in tied if _contact_dynamics_ratio(x[4]) <= CONTACT_DYNAMICS_MAX] or tied
-    longest = max(x[2].timestep for x in fit)
-    return min((x for x in fit if x[2].timestep == longest),
-               key=lambda x: _contact_dynamics_ratio(x[4]))
+    same = [x for x in table
+            if dataclasses.replace(x[2], timestep=base[2].timestep) == base[2]]
+    by_step = {x[2].timestep: x for x in same}
+    fit = [x for x in same if _passes(x)
+           and _contact_dynamics_ratio(x[4]) <= CONTACT_DYNAMICS_MAX
+           and 0.5 * x[2].timestep in by_step and _passes(by_step[0.5 * x[2].timestep])]
+    return max(fit, key=lambda x: x[2].timestep) if fit else base
+
+
+def choose_default(table):
+    """The default settings: issue 4's choice at the reference step, with issue 13's step."""
+    return choose_step(table, choose_settings(table))
 
 
 # --- markdown --------------------------------------------------------------------------------
@@ -426,7 +456,7 @@ def _engine_commit() -> str:
         return "unknown"
 
 
-def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
+def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None, base=None,
              floor=None) -> str:
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     L = [
@@ -457,7 +487,8 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
     ]
     for group, label, _s, sm, res in table:
         w = sm["worst"]
-        mark = " **(chosen)**" if chosen is not None and label == chosen[1] else ""
+        mark = (" **(chosen: the default)**" if chosen is not None and label == chosen[1]
+                else " **(issue 4's choice)**" if base is not None and label == base[1] else "")
         L.append(
             f"| {group} | {label}{mark} | {'yes' if sm['ok'] else 'FAILED'} | "
             f"{_pct(w.get('ub_peak'))} | {_pct(w.get('V_peak'))} | {_pct(w.get('N_max'))} | "
@@ -484,7 +515,7 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
                 L.append(f"- {label} — {m}")
     L += ["", "## Per scenario", ""]
     for group, label, _s, _sm, res in table:
-        if not (group == "default" or (chosen is not None and label == chosen[1])
+        if not (group == "base" or (chosen is not None and label == chosen[1])
                 or label.startswith("facets h 0.04 R (previous")
                 or label.startswith("friction rows share")):
             continue
@@ -522,9 +553,15 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
     L += ["## Choice of the defaults", ""]
     if chosen is not None:
         tied_text = "; ".join(
-            f"{x[1]} ({1e3 * x[2].timestep:g} ms, worst {x[3]['ratio']:.3f}, mean "
-            f"{x[3]['mean_ratio']:.3f}, contact dynamics {_contact_dynamics_ratio(x[4]):.3f})"
-            for x in _tied(table))
+            f"{x[1]} (worst {x[3]['ratio']:.3f}, mean {x[3]['mean_ratio']:.3f}, contact "
+            f"dynamics {_contact_dynamics_ratio(x[4]):.3f})" for x in _tied(table))
+        steps_text = "; ".join(
+            f"{1e3 * x[2].timestep:g} ms (worst {x[3]['ratio']:.2f}, contact dynamics "
+            f"{_contact_dynamics_ratio(x[4]):.2f})"
+            for x in table if base is not None
+            and dataclasses.replace(x[2], timestep=base[2].timestep) == base[2])
+        default_ok = dataclasses.replace(chosen[2], chunk_steps=me.MujocoSettings().chunk_steps
+                                         ) == me.MujocoSettings()
     if chosen is None:
         L.append(f"No setting reached {REAL_TIME_TARGET:.0f}x real time with all runs "
                  "successful.")
@@ -536,13 +573,19 @@ def markdown(table, case_list, chosen, *, quick: bool, total_s: float, sdf=None,
                  f"smallest worst error/tolerance, then the smallest mean error/tolerance; "
                  f"settings within {TIE_WORST} (worst) and {TIE_MEAN} (mean) of the best are "
                  f"tied (the worst sits at the gap model's own floor against case IV, the "
-                 f"*for scale* row). Issue 13 (studies of thousands of runs): of the tied "
-                 f"settings whose contact dynamics (uplift time and impact N against the gap "
-                 f"model) stay within {CONTACT_DYNAMICS_MAX} of their tolerances, those with "
-                 f"the longest time step, and of those the one whose contact dynamics are the "
-                 f"most accurate. Tied: "
-                 f"{tied_text}. Chosen: **{chosen[1]}** "
-                 f"(worst/tol {chosen[3]['ratio']:.2f}, {chosen[3]['rt']:.0f}x real time).")
+                 f"*for scale* row), and of those the one whose contact dynamics (uplift time "
+                 f"and impact N against the gap model) are the most accurate. These are "
+                 f"compared at the reference step {1e3 * REFERENCE_STEP:g} ms. Tied: "
+                 f"{tied_text}. Issue 4's choice: **{base[1]}**.")
+        L.append("")
+        L.append(f"Rule (issue 13, studies of thousands of runs): the default step is the "
+                 f"longest step at which issue 4's choice passes every check with its contact "
+                 f"dynamics within {CONTACT_DYNAMICS_MAX} of their tolerances, and whose half "
+                 f"step passes every check too (a step that converges). The steps of that "
+                 f"choice in the table: {steps_text}. Chosen: **{chosen[1]}** "
+                 f"(worst/tol {chosen[3]['ratio']:.2f}, {chosen[3]['rt']:.0f}x real time)"
+                 + ("; these are the engine's defaults (`MujocoSettings()`)." if default_ok
+                    else "; NOTE: the engine's defaults (`MujocoSettings()`) differ from it."))
     L.append("")
     return "\n".join(L)
 
@@ -578,7 +621,7 @@ def study_settings() -> list[tuple[str, str, float, me.MujocoSettings]]:
     0.5 ms, the default when the study was made (its section of docs/fidelity.md says so).
     """
     def S(**kw):
-        return me.MujocoSettings(timestep=5e-4, **kw)
+        return me.MujocoSettings(**{"timestep": 5e-4, **kw})
 
     out = [("tangent", "tangent plane (exact sphere at the slider; default)", math.nan, S())]
     for h in (0.08, 0.04, 0.02, 0.01):
@@ -1008,14 +1051,16 @@ def main(argv=None) -> int:
                 Path(args.cache).write_bytes(pickle.dumps(cache))
         sm = summarise(res)
         table.append((group, label, st, sm, res))
-        print(f"{label}: ok {sm['ok']}, worst/tol {sm['ratio']:.2f}, "
-              f"{sm['n_pass']}/{sm['n_checks']} pass, x RT {sm['rt']:.0f}, "
+        print(f"{label}: ok {sm['ok']}, worst/tol {sm['ratio']:.2f}, mean "
+              f"{sm['mean_ratio']:.3f}, {sm['n_pass']}/{sm['n_checks']} pass, x RT "
+              f"{sm['rt']:.0f}, "
               f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-    chosen = choose_default(table)
+    base = choose_settings(table)
+    chosen = choose_step(table, base)
     sdf = None if args.quick else probe_sdf_bowl()
     total = sum(res.get("elapsed_s", math.nan) for *_x, res in table)
     md = markdown(table, case_list, chosen, quick=args.quick, total_s=total, sdf=sdf,
-                  floor=floor)
+                  floor=floor, base=base)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         old = Path(args.out).read_text() if Path(args.out).exists() else ""
