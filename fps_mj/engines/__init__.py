@@ -77,6 +77,14 @@ def _mujoco_run(run: RunSpec, motion) -> SimulationResult:
                     settings=run.settings)
 
 
+def _mujoco_run_many(runs: list[RunSpec], motion) -> list[SimulationResult]:
+    from .mujoco.batch import simulate_many
+
+    first = runs[0]
+    return simulate_many([r.structure for r in runs], motion, ub0=first.ub0,
+                         output_dt=first.output_dt, settings=first.settings)
+
+
 def _mujoco_frame_settings_default(structure):
     from .mujoco.frame_model import frame_settings
 
@@ -128,6 +136,11 @@ class Engine:
         ``frame_default_settings(structure)``: the settings a frame runs with by default, where
         they depend on it (MuJoCo: a time step within the frame's stability limit); None: the
         settings type's defaults.
+    run_many : callable or None
+        ``run_many(run_specs, ground_motion) -> [SimulationResult]`` for single-storey runs
+        with the same settings, ``ub0`` and ``output_dt``, each result the one ``run`` gives
+        (MuJoCo steps several in one model, :mod:`fps_mj.engines.mujoco.batch`); None: one by
+        one.
     """
 
     name: str
@@ -143,6 +156,7 @@ class Engine:
     frame_default_case: str | None = None
     frame_run: Callable | None = None
     frame_default_settings: Callable | None = None
+    run_many: Callable | None = None
 
     @property
     def supports_frames(self) -> bool:
@@ -160,7 +174,7 @@ ENGINES: dict[str, Engine] = {e.name: e for e in (
            _reference_frame_settings, _reference_frame_cases, "exact", _reference_frame_run),
     Engine("mujoco", "MuJoCo's soft contact", _mujoco_settings, lambda: (), None, "mujoco",
            _mujoco_run, _mujoco_warm, _mujoco_settings, lambda: (), None, _mujoco_frame_run,
-           _mujoco_frame_settings_default),
+           _mujoco_frame_settings_default, _mujoco_run_many),
 )}
 
 
@@ -263,6 +277,43 @@ def simulate(run: RunSpec, motion=None) -> SimulationResult:
     if is_frame(run.structure):
         return engine.frame_run(run, motion)
     return engine.run(run, motion)
+
+
+def simulate_many(runs: list[RunSpec], motion=None) -> list:
+    """Run several runs; each result is the one :func:`simulate` gives it.
+
+    Single-storey runs of an engine that can step several together (:attr:`Engine.run_many`:
+    MuJoCo) are grouped by engine, settings, ``ub0``, ``output_dt`` and motion, and each group
+    is run at once; the others run one by one.
+
+    Parameters
+    ----------
+    runs : list of RunSpec
+    motion : GroundMotion, optional
+        The motion all the runs share, already loaded; default each run's own
+        (``run.motion.load()``, once per distinct motion).
+
+    Raises
+    ------
+    InputError
+        As :func:`simulate`, for the first run with bad input.
+    """
+    resolved = [resolve(r) for r in runs]
+    out: list = [None] * len(resolved)
+    groups: dict[tuple, list[int]] = {}
+    for i, run in enumerate(resolved):
+        if get(run.engine).run_many is not None and not is_frame(run.structure):
+            key = (run.engine, run.settings, run.ub0, run.output_dt,
+                   None if motion is not None else run.motion)
+            groups.setdefault(key, []).append(i)
+        else:
+            out[i] = simulate(run, motion)
+    for key, members in groups.items():
+        group = [resolved[i] for i in members]
+        m = motion if motion is not None else group[0].motion.load()
+        for i, result in zip(members, get(key[0]).run_many(group, m)):
+            out[i] = result
+    return out
 
 
 def main_result(result) -> SimulationResult:

@@ -98,10 +98,11 @@ def _setting_info(engine: str) -> dict:
     return {pi.name: pi for pi in describe(_engines.get(engine).settings_type()) if pi.sweep}
 
 
-#: Most runs in one task, per engine: a reference run takes ~0.05-0.5 s, so 20 of them make a
+#: Most runs in one task, per engine: a reference run takes ~0.02-0.2 s, so 20 of them make a
 #: task of a few seconds (Dask's overhead, ~1 ms a task, is then negligible) while a killed
-#: sweep loses little; a MuJoCo run takes seconds, so it goes in small tasks.
-_MAX_BATCH = {"reference": 20, "mujoco": 2}
+#: sweep loses little; a MuJoCo run takes ~0.2 s a 40 s record, and a task of 8 is two of
+#: MuJoCo's batches of runs stepped together (fps_mj.engines.mujoco.batch.MAX_BATCH).
+_MAX_BATCH = {"reference": 20, "mujoco": 8}
 
 _JOURNAL = "rows.jsonl"
 _RESULTS = "results.csv"
@@ -613,7 +614,11 @@ def _run_one(run: dict, motion) -> dict:
     except Exception as exc:  # noqa: BLE001 - any failure is recorded for this run
         return _failed_row(run, _one_line(exc), time.perf_counter() - t0,
                            time.thread_time() - c0)
-    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    return _result_row(run, result, time.perf_counter() - t0, time.thread_time() - c0)
+
+
+def _result_row(run: dict, result, wall: float, cpu: float) -> dict:
+    """The table row of a finished run."""
     result = _engines.main_result(result)  # a frame's shared result: its global peaks
     if not result.success:
         row = _failed_row(run, " ".join(str(result.message).split()) or "failed", wall, cpu)
@@ -631,8 +636,40 @@ def _run_one(run: dict, motion) -> dict:
 
 
 def _run_task(runs: list[dict], motion) -> list[dict]:
-    """A Dask task: the runs of one batch, sharing one ground motion. Returns their rows."""
-    return [_run_one(run, motion) for run in runs]
+    """A Dask task: the runs of one batch, sharing one ground motion. Returns their rows.
+
+    The runs an engine can step together (:func:`fps_mj.engines.simulate_many`: MuJoCo's
+    single-storey runs) are; their ``wall_s`` and ``cpu_s`` are equal shares of the group's.
+    Results are those of the runs one by one. If the group fails as a whole, its runs are
+    run one by one, each failure its own."""
+    rows: list[dict | None] = [None] * len(runs)
+    specs, where = [], []
+    for i, run in enumerate(runs):
+        try:
+            spec = _engines.resolve(run_spec(run))
+        except Exception:  # noqa: BLE001 - run alone, to record its own failure
+            rows[i] = _run_one(run, motion)
+            continue
+        if _engines.get(spec.engine).run_many is None or _engines.is_frame(spec.structure):
+            rows[i] = _run_one(run, motion)
+        else:
+            specs.append(spec)
+            where.append(i)
+    if specs:
+        t0, c0 = time.perf_counter(), time.thread_time()
+        try:
+            results = _engines.simulate_many(specs, motion)
+        except Exception:  # noqa: BLE001 - one by one, each failure its own
+            results = None
+        if results is None:
+            for i in where:
+                rows[i] = _run_one(runs[i], motion)
+        else:
+            cpu = (time.thread_time() - c0) / len(specs)
+            wall = (time.perf_counter() - t0) / len(specs)
+            for i, result in zip(where, results):
+                rows[i] = _result_row(runs[i], result, wall, cpu)
+    return rows
 
 
 def _worker_version() -> str:

@@ -185,17 +185,31 @@ class Session:
         """
         if self.done or self._stepper is None:
             return 0
-        settings, dt, k0, acc = self.settings, self.dt, self.k, self.acc
-        n = min(int(n), self.nstep - k0)
-        ag = self.motion.accel_at((k0 + np.arange(n)) * dt)  # acts over step j
+        ag = self.next_accel(n)
         xfrc = -self._body_mass[None, :, None] * ag[:, None, :]  # -m a_g on every body
         st, sd = self._stepper.steps(self.state, xfrc)
+        return self.absorb(st, sd, ag, warning_message(self.data))
+
+    def next_accel(self, n: int) -> np.ndarray:
+        """The ground acceleration over each of the next ``n`` steps (fewer at the end of the
+        record) [m/s^2], n x 3: sample j acts over step ``k + j``."""
+        n = min(int(n), self.nstep - self.k)
+        return self.motion.accel_at((self.k + np.arange(n)) * self.dt)
+
+    def absorb(self, st: np.ndarray, sd: np.ndarray, ag: np.ndarray,
+               bad_msg: str | None) -> int:
+        """Take in the next steps, made elsewhere (:meth:`advance`'s stepper, or a batch of
+        runs stepped together, :mod:`fps_mj.engines.mujoco.batch`): ``st`` the states after
+        each (time, qpos, qvel of this run's model), ``sd`` the sensors of each (computed at
+        the state before it), ``ag`` the ground acceleration over each, ``bad_msg`` MuJoCo's
+        warnings, if any. Returns the number of steps."""
+        settings, dt, k0, acc = self.settings, self.dt, self.k, self.acc
+        n = st.shape[0]
         # the time of the state after step j, from the step count (not accumulated, so that
         # it does not depend on how the steps were split)
         st[:, 0] = (k0 + 1 + np.arange(n)) * dt
         # the sensors of step j are computed at the state before it
         pre = np.vstack([self.state[None, :], st[:-1]])
-        bad_msg = warning_message(self.data)
         finite = np.all(np.isfinite(st), axis=1) & np.all(np.isfinite(sd), axis=1)
         n_fin = n if finite.all() else int(np.argmin(finite))
         n_ok = n_fin
@@ -239,6 +253,14 @@ class Session:
             self.k += n
             self._stepped = True
         return n
+
+    def leave_as_stepped(self, ag_last: np.ndarray, qacc_warmstart: np.ndarray) -> None:
+        """Leave ``data`` as this run's own stepper would after its last step, for steps made
+        elsewhere (:meth:`absorb`): the last step's inertial forces ``-m a_g`` [N] (``ag_last``
+        [m/s^2]) and its accelerations as the next solve's warm start. The final sample's
+        forward (:meth:`result`) sees both."""
+        self.data.xfrc_applied[:, :3] = -self._body_mass[:, None] * ag_last[None, :]
+        self.data.qacc_warmstart[:] = qacc_warmstart
 
     def _fail(self, message: str) -> None:
         self.status, self.message = Status.FAILED, message
