@@ -45,6 +45,96 @@ import math
 import numpy as np
 from numba import njit
 
+# The arrays' layouts and codes (re-exported here for the kernels' callers and tests).
+from .layout import (  # noqa: F401
+    CASE_CODES,
+    CASE_I,
+    CASE_II,
+    CASE_III,
+    CASE_IV,
+    CASE_PHYSICAL,
+    D_DRIVEX,
+    D_DRIVEY,
+    D_EKIN,
+    D_EPOT,
+    D_EV_A,
+    D_EV_B,
+    D_EV_C,
+    D_FMX,
+    D_FMY,
+    D_FMZ,
+    D_FPX,
+    D_FPY,
+    D_FX,
+    D_FY,
+    D_N,
+    D_QDX,
+    D_QDY,
+    D_QDZ,
+    D_QX,
+    D_QY,
+    D_QZ,
+    D_RIMF,
+    D_RIMX,
+    D_RIMY,
+    D_SLAVED,
+    D_UX,
+    D_UY,
+    D_UZ,
+    D_VX,
+    D_VY,
+    FLIGHT,
+    ND,
+    NP,
+    NY,
+    P_C,
+    P_CASE,
+    P_CR,
+    P_CV,
+    P_CZ,
+    P_FRIC,
+    P_G,
+    P_K,
+    P_KR,
+    P_KV,
+    P_KZ,
+    P_MB,
+    P_MS,
+    P_MU,
+    P_MUF,
+    P_MUS,
+    P_PALPHA,
+    P_PDROP,
+    P_R,
+    P_RATE,
+    P_RIGID,
+    P_RIM,
+    P_RIMON,
+    P_SSLAVE,
+    P_UCAP,
+    P_UZ0,
+    P_W,
+    SLIP,
+    STICK,
+    Y_DL,
+    Y_DLD,
+    Y_EFRIC,
+    Y_EGAP,
+    Y_EIN,
+    Y_EVISC,
+    Y_V1,
+    Y_V2,
+    Y_VSX,
+    Y_VSY,
+    Y_VSZ,
+    Y_XB,
+    Y_XS,
+    Y_YB,
+    Y_YS,
+    Y_ZS,
+)
+from .layout import sphere_geometry as _sphere_geometry_py
+
 #: Options of every compiled kernel of the reference solver (here and in the integrator).
 #: ``error_model="numpy"``: a float division by zero gives inf or NaN, as in numpy, instead of
 #: raising ``ZeroDivisionError`` out of the compiled loop (numba's default, "python"). A state
@@ -53,71 +143,58 @@ from numba import njit
 #: run. IEEE division itself is unchanged, so results that never divide by zero are identical.
 JIT_OPTIONS = {"cache": True, "error_model": "numpy"}
 
-# --- model cases and phases ----------------------------------------------------------------
-CASE_I, CASE_II, CASE_III, CASE_IV, CASE_PHYSICAL = 0, 1, 2, 3, 4
-CASE_CODES = {"I": CASE_I, "II": CASE_II, "III": CASE_III, "IV": CASE_IV,
-              "physical": CASE_PHYSICAL}
-STICK, SLIP, FLIGHT = 0, 1, 2  # same codes as fps_mj.core.results.Phase
 
-# --- state indices ---------------------------------------------------------------------------
-Y_XB, Y_YB, Y_DL, Y_XS, Y_YS, Y_ZS, Y_V1, Y_V2, Y_DLD, Y_VSX, Y_VSY, Y_VSZ = range(12)
-Y_EIN, Y_EFRIC, Y_EVISC, Y_EGAP = 12, 13, 14, 15
-NY = 16
 
-# --- parameter indices (flat float64 array built by reference_solver.solver) -----------------
-# P_MU is the friction of stick and breakaway (mu, or mu_slow for the velocity law); the
-# velocity law (docs/physics.md §8) adds P_FRIC (0 Coulomb, 1 velocity), mu_slow, mu_fast,
-# the rate a [s/m], the pressure drop and alpha / A [1/N]. The capacity and rim (§9):
-# u_cap [m], P_RIM (0 fail, 1 impact), k_r [N/m], c_r [N s/m], and P_RIMON, the one entry the
-# integrator changes during a run: 1 while the slider is on the restrainer ring.
-(P_CASE, P_RIGID, P_MS, P_MB, P_K, P_C, P_KZ, P_CZ, P_MU, P_R, P_KV, P_CV, P_G, P_W,
- P_UZ0, P_SSLAVE, P_FRIC, P_MUS, P_MUF, P_RATE, P_PDROP, P_PALPHA, P_UCAP, P_RIM, P_KR, P_CR,
- P_RIMON) = range(27)
-NP = 27
-
-# --- diagnostic indices (filled by evaluate) -------------------------------------------------
-(D_N, D_FMX, D_FMY, D_FMZ, D_FX, D_FY, D_FPX, D_FPY, D_VX, D_VY,
- D_UX, D_UY, D_UZ, D_QX, D_QY, D_QZ, D_QDX, D_QDY, D_QDZ,
- D_EV_A, D_EV_B, D_DRIVEX, D_DRIVEY, D_EKIN, D_EPOT, D_SLAVED, D_EV_C, D_RIMF,
- D_RIMX, D_RIMY) = range(30)
-ND = 30
+@njit(**JIT_OPTIONS)
+def ground_accel3(t, ag, dt):
+    """Ground acceleration (ax, ay, az) [m/s^2] at time t: linear interpolation of the samples
+    ``ag`` ((n x 3), sample interval ``dt`` [s]); zero outside the record. A tuple, not an
+    array: the kernels allocate nothing (:mod:`fps_mj.core.native`)."""
+    n = ag.shape[0]
+    x = t / dt
+    i = int(math.floor(x))
+    if i < 0 or i > n - 1:
+        return 0.0, 0.0, 0.0
+    if i == n - 1:
+        if x - i <= 1e-9:
+            return ag[n - 1, 0], ag[n - 1, 1], ag[n - 1, 2]
+        return 0.0, 0.0, 0.0
+    w = x - i
+    return ((1.0 - w) * ag[i, 0] + w * ag[i + 1, 0], (1.0 - w) * ag[i, 1] + w * ag[i + 1, 1],
+            (1.0 - w) * ag[i, 2] + w * ag[i + 1, 2])
 
 
 @njit(**JIT_OPTIONS)
 def ground_accel(t, ag, dt):
-    """Ground acceleration [m/s^2] at time t: linear interpolation of the samples ``ag``
-    ((n x 3), sample interval ``dt`` [s]); zero outside the record."""
-    n = ag.shape[0]
-    x = t / dt
-    i = int(math.floor(x))
-    out = np.zeros(3)
-    if i < 0 or i > n - 1:
-        return out
-    if i == n - 1:
-        if x - i <= 1e-9:
-            out[:] = ag[n - 1]
-        return out
-    w = x - i
-    for j in range(3):
-        out[j] = (1.0 - w) * ag[i, j] + w * ag[i + 1, j]
+    """:func:`ground_accel3` as a (3,) array."""
+    out = np.empty(3)
+    out[0], out[1], out[2] = ground_accel3(t, ag, dt)
     return out
 
 
 @njit(**JIT_OPTIONS)
+def _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    return (a00 * (a11 * a22 - a12 * a21)
+            - a01 * (a10 * a22 - a12 * a20)
+            + a02 * (a10 * a21 - a11 * a20))
+
+
+@njit(**JIT_OPTIONS)
+def _solve3s(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
+    """Solve the 3 x 3 system A x = b by Cramer's rule (A well conditioned here), on scalars
+    (the kernels allocate nothing): returns (x0, x1, x2)."""
+    det = _det3(a00, a01, a02, a10, a11, a12, a20, a21, a22)
+    return (_det3(b0, a01, a02, b1, a11, a12, b2, a21, a22) / det,
+            _det3(a00, b0, a02, a10, b1, a12, a20, b2, a22) / det,
+            _det3(a00, a01, b0, a10, a11, b1, a20, a21, b2) / det)
+
+
+@njit(**JIT_OPTIONS)
 def _solve3(A, b):
-    """Solve the 3 x 3 system A x = b by Cramer's rule (A well conditioned here)."""
-    det = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-           - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-           + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
+    """:func:`_solve3s` on a (3 x 3) array and a (3,) array; returns a (3,) array."""
     x = np.empty(3)
-    for k in range(3):
-        M = A.copy()
-        for i in range(3):
-            M[i, k] = b[i]
-        dk = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-              - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-              + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
-        x[k] = dk / det
+    x[0], x[1], x[2] = _solve3s(A[0, 0], A[0, 1], A[0, 2], A[1, 0], A[1, 1], A[1, 2],
+                                A[2, 0], A[2, 1], A[2, 2], b[0], b[1], b[2])
     return x
 
 
@@ -171,15 +248,8 @@ def base_velocity_plan(y, phase):
     return 0.0, 0.0
 
 
-@njit(**JIT_OPTIONS)
-def sphere_geometry(x, yy, R):
-    """Point on the dish above plan position (x, y): returns z, S = sqrt(R^2 - x^2 - y^2),
-    and the inward unit normal n = (C0 - q)/R = (-x, -y, S)/R."""
-    S2 = R * R - x * x - yy * yy
-    if S2 <= 0.0:
-        S2 = 1e-300  # off the dish; the caller flags it
-    S = math.sqrt(S2)
-    return R - S, S, -x / R, -yy / R, S / R
+#: :func:`reference_solver.layout.sphere_geometry`, compiled.
+sphere_geometry = njit(**JIT_OPTIONS)(_sphere_geometry_py)
 
 
 @njit(**JIT_OPTIONS)
@@ -203,8 +273,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     R = par[P_R]
     g = par[P_G]
     W = par[P_W]
-    a = ground_accel(t, ag, dt_rec)
-    agx, agy, agz = a[0], a[1], a[2]
+    agx, agy, agz = ground_accel3(t, ag, dt_rec)
 
     for i in range(NY):
         dy[i] = 0.0
@@ -371,27 +440,19 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             # solve returns: fixed-point iteration from N = W n_z (d(mu N)/dN is small: it
             # converges to rounding in a few passes)
             mu = slip_friction(par, speed3, W * nz)
-            b = np.empty(3)
-            b[0] = Fbx
-            b[1] = Fby
-            b[2] = Fbz - mz * kappa
-            A = np.empty((3, 3))
-            A[0, 0], A[0, 1] = m_base, 0.0
-            A[1, 0], A[1, 1] = 0.0, m_base
-            A[2, 0], A[2, 1] = mz * hx, mz * hy
+            b2 = Fbz - mz * kappa
             n_pass = 1 if par[P_PDROP] == 0.0 else 50
+            ax = ay = 0.0
             for _ in range(n_pass):
-                A[0, 2] = -(nx - mu * tx)
-                A[1, 2] = -(ny - mu * ty)
-                A[2, 2] = -(nz - mu * tz)
-                sol = _solve3(A, b)
+                ax, ay, N = _solve3s(m_base, 0.0, -(nx - mu * tx),
+                                     0.0, m_base, -(ny - mu * ty),
+                                     mz * hx, mz * hy, -(nz - mu * tz), Fbx, Fby, b2)
                 if n_pass == 1:
                     break
-                mu_new = slip_friction(par, speed3, sol[2])
+                mu_new = slip_friction(par, speed3, N)
                 if abs(mu_new - mu) <= 1e-15:
                     break
                 mu = mu_new
-            ax, ay, N = sol[0], sol[1], sol[2]
             fmx, fmy, fmz = -mu * N * tx, -mu * N * ty, -mu * N * tz
             dy[Y_V1] = ax * ex + ay * ey
             dy[Y_V2] = (-ax * ey + ay * ex) / s if (s > 0.0 and not slaved) else 0.0
@@ -440,18 +501,14 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
                 fmy = -mu * Ncap * ty / tn
                 fmz = -mu * Ncap * tz / tn
                 p_fric = mu * Ncap * scale * y[Y_V1] * tn
-            A = np.empty((3, 3))
-            A[0, 0], A[0, 1], A[0, 2] = m_base * scale, 0.0, -m_base * nx
-            A[1, 0], A[1, 1], A[1, 2] = 0.0, m_base * scale, -m_base * ny
-            A[2, 0], A[2, 1], A[2, 2] = m_base * scale * hx, m_base * scale * hy, -m_base * nz
-            b = np.empty(3)
-            b[0] = Fbx + N * nx + fmx - m_base * (2 * dld / R) * vx
-            b[1] = Fby + N * ny + fmy - m_base * (2 * dld / R) * vy
-            b[2] = (Fbz + N * nz + fmz
-                    - m_base * (scale * kappa + (2 * dld / R) * (hx * vx + hy * vy)))
-            sol = _solve3(A, b)
-            ax, ay = sol[0], sol[1]
-            dy[Y_DLD] = sol[2]
+            ax, ay, dy[Y_DLD] = _solve3s(
+                m_base * scale, 0.0, -m_base * nx,
+                0.0, m_base * scale, -m_base * ny,
+                m_base * scale * hx, m_base * scale * hy, -m_base * nz,
+                Fbx + N * nx + fmx - m_base * (2 * dld / R) * vx,
+                Fby + N * ny + fmy - m_base * (2 * dld / R) * vy,
+                (Fbz + N * nz + fmz
+                 - m_base * (scale * kappa + (2 * dld / R) * (hx * vx + hy * vy))))
             if phase == SLIP:
                 s = y[Y_V1]
                 dy[Y_V1] = ax * ex + ay * ey

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
 from .equations import (
     CASE_III,
@@ -67,29 +67,40 @@ from .equations import (
     Y_V2,
     evaluate,
 )
-
-# Event kinds recorded in the event log.
-EV_STICK, EV_SLIP, EV_LIFTOFF, EV_IMPACT, EV_CAPACITY, EV_RIM_ON, EV_RIM_OFF = range(7)
-EVENT_NAMES = ("stick", "slip", "liftoff", "impact", "capacity", "rim_impact", "rim_release")
-
-# Status codes of the compiled loop.
-OK, ERR_NAN, ERR_STEP, ERR_MAXSTEPS, ERR_EVENTS, ERR_OFFDISH, ERR_CAPACITY = range(7)
-STATUS_MESSAGES = {
-    OK: "success",
-    ERR_NAN: "the state became NaN or inf (diverged)",
-    ERR_STEP: "the step size fell below the floor (the solution is not smooth enough to follow)",
-    ERR_MAXSTEPS: "the maximum number of steps was exceeded",
-    ERR_EVENTS: "the maximum number of events was exceeded (stick-slip chattering)",
-    ERR_OFFDISH: "the slider left the dish (|ub_h| >= R)",
-    ERR_CAPACITY: "the isolator reached its displacement capacity",
-}
+from .layout import (  # noqa: F401  (re-exported for the kernels' callers)
+    ERR_CAPACITY,
+    ERR_EVENTS,
+    ERR_MAXSTEPS,
+    ERR_NAN,
+    ERR_OFFDISH,
+    ERR_STEP,
+    EV_CAPACITY,
+    EV_IMPACT,
+    EV_LIFTOFF,
+    EV_RIM_OFF,
+    EV_RIM_ON,
+    EV_SLIP,
+    EV_STICK,
+    EVENT_NAMES,
+    NP,
+    NPK,
+    NWORK,
+    OK,
+    PK_F,
+    PK_NMAX,
+    PK_NMIN,
+    PK_NNEG_T,
+    PK_RIMF,
+    PK_RIMT,
+    PK_UB,
+    PK_UBX,
+    PK_UPLIFT,
+    PK_V,
+    STATUS_MESSAGES,
+)
 
 #: Time resolution of located events [s]: bisection stops when the bracket is this narrow.
 EVENT_TTOL = 1e-12
-
-# peak slots
-PK_UB, PK_UBX, PK_V, PK_F, PK_NMAX, PK_NMIN, PK_UPLIFT, PK_NNEG_T, PK_RIMF, PK_RIMT = range(10)
-NPK = 10
 
 # Dormand-Prince 5(4) tableau.
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -107,12 +118,12 @@ _E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525,
 
 
 @njit(**JIT_OPTIONS)
-def _dp_step(t, y, f0, h, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy):
-    """One Dormand-Prince step; fills ynew, the error estimate err and K[6] = f(t+h, ynew)."""
+def _dp_step(t, y, f0, h, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy, ytmp):
+    """One Dormand-Prince step; fills ynew, the error estimate err and K[6] = f(t+h, ynew)
+    (``ytmp``: workspace of the stages' states)."""
     n = y.shape[0]
     for i in range(n):
         K[0, i] = f0[i]
-    ytmp = np.empty(n)
     for s in range(1, 7):
         for i in range(n):
             acc = y[i]
@@ -207,47 +218,65 @@ def _contact_phase(t, y, par, ag, dt_rec, dy, d):
 
 
 @njit(**JIT_OPTIONS)
+def _copy(src, dst):
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(**JIT_OPTIONS)
 def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_steps,
-              max_events, align_samples):
+              max_events, align_samples, Y, D, P, peaks, ev_t, ev_kind, ev_state, counters,
+              K, work):
     """Integrate from t = 0 to t_end. See the module docstring.
+
+    Writes into arrays the caller allocates (and allocates nothing itself, so that it compiles
+    into a self-contained C function: :mod:`fps_mj.core.native`): ``Y`` (n_out x NY) states
+    and ``D`` (n_out x ND) diagnostics at ``t_out`` and ``P`` (n_out,) phases, zeroed;
+    ``peaks`` (NPK,) ; the event log ``ev_t``, ``ev_kind``, ``ev_state`` (max_events, and
+    (max_events x 4): ub_x, ub_y [m], the gap rate d(delta)/dt before the event [m/s] and N
+    after it [N]) ; ``counters`` (4,): steps, rejected steps, events and outputs written;
+    ``K`` (7 x NY) and ``work`` (:data:`NWORK`,): float64 workspaces. Only the first
+    ``counters[3]`` outputs and ``counters[2]`` events are filled; ``par[P_RIMON]`` changes
+    during the run.
 
     Returns
     -------
     status : int
     t_reached : float
-    Y : (n_out x NY) states at t_out ; D : (n_out x ND) diagnostics ; P : (n_out,) phases
-    peaks : (NPK,) ; ev_t, ev_kind, ev_state : event log (first n_ev entries; ev_state holds
-    ub_x, ub_y [m], the gap rate d(delta)/dt before the event [m/s] and N after it [N]) ;
-    counters (3,)
     """
     n_out = t_out.shape[0]
-    Y = np.zeros((n_out, NY))
-    D = np.zeros((n_out, ND))
-    P = np.zeros(n_out, dtype=np.int64)
-    peaks = np.zeros(NPK)
+    for i in range(NPK):
+        peaks[i] = 0.0
     peaks[PK_NMIN] = np.inf
     peaks[PK_NNEG_T] = -1.0
-    ev_t = np.zeros(max_events)
-    ev_kind = np.zeros(max_events, dtype=np.int64)
-    ev_state = np.zeros((max_events, 4))  # ub_x, ub_y, gap rate (before), N (after)
-    counters = np.zeros(3, dtype=np.int64)  # steps, rejected, events
+    for i in range(counters.shape[0]):
+        counters[i] = 0  # steps, rejected, events, outputs
     case = int(par[P_CASE])
     R = par[P_R]
 
-    K = np.zeros((7, NY))
-    y = y0.copy()
-    ynew = np.zeros(NY)
-    err = np.zeros(NY)
-    f0 = np.zeros(NY)
-    f1 = np.zeros(NY)
-    d0 = np.zeros(ND)
-    d1 = np.zeros(ND)
-    dtmp = np.zeros(ND)
-    dy = np.zeros(NY)
-    ytmp = np.zeros(NY)
-    ga0 = np.zeros(3)
-    ga1 = np.zeros(3)
-    gat = np.zeros(3)
+    o = 0
+    y = work[o:o + NY]
+    ynew = work[o + NY:o + 2 * NY]
+    err = work[o + 2 * NY:o + 3 * NY]
+    f0 = work[o + 3 * NY:o + 4 * NY]
+    f1 = work[o + 4 * NY:o + 5 * NY]
+    dy = work[o + 5 * NY:o + 6 * NY]
+    ytmp = work[o + 6 * NY:o + 7 * NY]
+    ystage = work[o + 7 * NY:o + 8 * NY]
+    o += 8 * NY
+    d0 = work[o:o + ND]
+    d1 = work[o + ND:o + 2 * ND]
+    dtmp = work[o + 2 * ND:o + 3 * ND]
+    o += 3 * ND
+    ga0 = work[o:o + 3]
+    ga1 = work[o + 3:o + 6]
+    gat = work[o + 6:o + 9]
+    for i in range(work.shape[0]):
+        work[i] = 0.0
+    for r in range(7):
+        for i in range(NY):
+            K[r, i] = 0.0
+    _copy(y0, y)
 
     t = 0.0
     phase = phase0
@@ -256,8 +285,8 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
     _event_values(phase, case, d0, ga0)
     i_out = 0
     while i_out < n_out and t_out[i_out] <= t:
-        Y[i_out] = y
-        D[i_out] = d0
+        _copy(y, Y[i_out])
+        _copy(d0, D[i_out])
         P[i_out] = phase
         i_out += 1
 
@@ -284,7 +313,7 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
         if hh < floor:
             status = ERR_STEP
             break
-        _dp_step(t, y, f0, hh, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy)
+        _dp_step(t, y, f0, hh, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy, ystage)
         # error norm (RMS of err / (atol + rtol |y|))
         en = 0.0
         finite = True
@@ -355,13 +384,13 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
         # outputs inside (t, t_seg_end]
         while i_out < n_out and t_out[i_out] <= t_seg_end + 1e-12:
             if t_out[i_out] >= t1 - 1e-12 and fired < 0:
-                Y[i_out] = ynew
-                D[i_out] = d1
+                _copy(ynew, Y[i_out])
+                _copy(d1, D[i_out])
             else:
                 _hermite(t, y, f0, t1, ynew, f1, t_out[i_out], ytmp)
                 evaluate(t_out[i_out], ytmp, phase, par, ag, dt_rec, dy, dtmp)
-                Y[i_out] = ytmp
-                D[i_out] = dtmp
+                _copy(ytmp, Y[i_out])
+                _copy(dtmp, D[i_out])
             P[i_out] = phase
             i_out += 1
 
@@ -375,25 +404,25 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             if par[P_RIMON] > 0.5:
                 peaks[PK_RIMT] += t1 - t
             t = t1
-            y[:] = ynew
+            _copy(ynew, y)
             if d1[D_SLAVED] > 0.5:
                 # keep the stored direction on the slow manifold it is slaved to
                 y[Y_V2] = math.atan2(d1[D_DRIVEY], d1[D_DRIVEX])
-            f0[:] = f1
-            d0[:] = d1
-            ga0[:] = ga1
+            _copy(f1, f0)
+            _copy(d1, d0)
+            _copy(ga1, ga0)
             _update_peaks(peaks, d0, phase)
             h = h_next
         else:
             # fifth-order state at the event
             he = t_ev - t
-            _dp_step(t, y, f0, he, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy)
+            _dp_step(t, y, f0, he, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy, ystage)
             if phase == FLIGHT:
                 peaks[PK_UPLIFT] += he
             if par[P_RIMON] > 0.5:
                 peaks[PK_RIMT] += he
             t = t_ev
-            y[:] = ynew
+            _copy(ynew, y)
             evaluate(t, y, phase, par, ag, dt_rec, f0, d0)
             _update_peaks(peaks, d0, phase)
             if n_ev >= max_events:
@@ -486,9 +515,58 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
     if status == OK:
         # outputs at the end time itself, when the last step stopped within rounding of it
         while i_out < n_out and t_out[i_out] <= t + 1e-9:
-            Y[i_out] = y
-            D[i_out] = d0
+            _copy(y, Y[i_out])
+            _copy(d0, D[i_out])
             P[i_out] = phase
             i_out += 1
-    return (status, t, Y[:i_out], D[:i_out], P[:i_out], peaks, ev_t[:n_ev], ev_kind[:n_ev],
-            ev_state[:n_ev], counters)
+    counters[3] = i_out
+    return status, t
+
+
+@njit(**JIT_OPTIONS)
+def solve(par, ag, dt_rec, t_end, y0, t_out, rtol, atol, h_max, max_steps, max_events,
+          align_samples, Y, D, P, peaks, ev_t, ev_kind, ev_state, counters, K, work, info,
+          d_ends):
+    """The solver's whole compiled part of a run: the initial phase (stick or slip, setting the
+    slip direction in ``y0`` in place), :func:`integrate` (its arrays as there), and the
+    diagnostics of the energy balance, ``d_ends`` (2 x ND): at the start (``par[P_RIMON]`` is
+    0 there: the run starts off the ring) and at the last output written.
+    ``info`` (3,): status, t_reached and the initial phase."""
+    dy = work[:NY]
+    d = work[NY:NY + ND]
+    phase0 = _contact_phase(0.0, y0, par, ag, dt_rec, dy, d)
+    evaluate(0.0, y0, phase0, par, ag, dt_rec, dy, d_ends[0])
+    status, t = integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max,
+                          max_steps, max_events, align_samples, Y, D, P, peaks, ev_t, ev_kind,
+                          ev_state, counters, K, work)
+    n = counters[3]
+    if n > 0:
+        evaluate(t_out[n - 1], Y[n - 1], P[n - 1], par, ag, dt_rec, dy, d_ends[1])
+    info[0] = status
+    info[1] = t
+    info[2] = phase0
+
+
+def _solve_c(par, ag, n_ag, t_out, n_out, y0, atol, fpar, ipar, Y, D, P, peaks, ev_t, ev_kind,
+             ev_state, counters, K, work, info, d_ends):
+    """:func:`solve` on C pointers (the signature of
+    :data:`reference_solver.compiled.SOLVE`): ``fpar`` holds dt_rec, t_end, rtol and h_max,
+    ``ipar`` max_steps, max_events and align_samples (0 or 1). Returns 1 (0: an exception,
+    which C cannot raise, was reported instead)."""
+    f = carray(fpar, (4,))
+    ip = carray(ipar, (3,))
+    n_ev = ip[1]
+    solve(carray(par, (NP,)), carray(ag, (n_ag, 3)), f[0], f[1], carray(y0, (NY,)),
+          carray(t_out, (n_out,)), f[2], carray(atol, (NY,)), f[3], ip[0], n_ev, ip[2] != 0,
+          carray(Y, (n_out, NY)), carray(D, (n_out, ND)), carray(P, (n_out,)),
+          carray(peaks, (NPK,)), carray(ev_t, (n_ev,)), carray(ev_kind, (n_ev,)),
+          carray(ev_state, (n_ev, 4)), carray(counters, (4,)), carray(K, (7, NY)),
+          carray(work, (NWORK,)), carray(info, (3,)), carray(d_ends, (2, ND)))
+    return 1
+
+
+def build_solve(kernel):
+    """Compile :func:`_solve_c` as a C function of ``kernel``'s signature (numba.cfunc)."""
+    from numba import cfunc, types
+
+    return cfunc(kernel.numba_signature(types), error_model="numpy")(_solve_c)

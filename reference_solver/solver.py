@@ -19,78 +19,76 @@ from fps_mj.core.results import SimulationResult, Status, capacity_message, comp
 from fps_mj.core.runspec import OUTPUT_DT
 from fps_mj.core.structure import G, ParameterError, Structure
 
-from . import kernel_cache
+from . import compiled, kernel_cache
+from . import layout as lay
+from .settings import CASES, ReferenceSettings
 
-kernel_cache.purge_stale()  # before the kernels' first call loads numba's cache
+kernel_cache.purge_stale()  # before any numba kernel's first call loads numba's cache
 
-from . import equations as eq  # noqa: E402
-from . import integrator as itg  # noqa: E402
-from .settings import CASES, ReferenceSettings  # noqa: E402
-
-if tuple(eq.CASE_CODES) != CASES:  # pragma: no cover - a programming error
+if tuple(lay.CASE_CODES) != CASES:  # pragma: no cover - a programming error
     raise RuntimeError("the kernel's case codes and the settings' case names differ")
 
 
 def _params(structure: Structure, case: int, settings: ReferenceSettings) -> np.ndarray:
-    p = np.zeros(eq.NP)
-    p[eq.P_SSLAVE] = (settings.velocity_slip_direction_speed if structure.velocity_law
+    p = np.zeros(lay.NP)
+    p[lay.P_SSLAVE] = (settings.velocity_slip_direction_speed if structure.velocity_law
                       else settings.slip_direction_speed)
-    p[eq.P_CASE] = case
-    p[eq.P_RIGID] = 1.0 if structure.rigid else 0.0
-    p[eq.P_MS] = structure.m_s
-    p[eq.P_MB] = structure.m_b
+    p[lay.P_CASE] = case
+    p[lay.P_RIGID] = 1.0 if structure.rigid else 0.0
+    p[lay.P_MS] = structure.m_s
+    p[lay.P_MB] = structure.m_b
     if not structure.rigid:
-        p[eq.P_K] = structure.k
-        p[eq.P_C] = structure.c
-        p[eq.P_KZ] = structure.kz
-        p[eq.P_CZ] = structure.cz
+        p[lay.P_K] = structure.k
+        p[lay.P_C] = structure.c
+        p[lay.P_KZ] = structure.kz
+        p[lay.P_CZ] = structure.cz
         # static compression of the columns under the superstructure's weight
-        p[eq.P_UZ0] = -structure.m_s * G / structure.kz if case >= eq.CASE_IV else 0.0
+        p[lay.P_UZ0] = -structure.m_s * G / structure.kz if case >= lay.CASE_IV else 0.0
     # stick and breakaway use the static coefficient (mu, or mu_slow: docs/physics.md §8)
-    p[eq.P_MU] = structure.mu_static
+    p[lay.P_MU] = structure.mu_static
     if structure.velocity_law:
-        p[eq.P_FRIC] = 1.0
-        p[eq.P_MUS] = structure.mu_slow
-        p[eq.P_MUF] = structure.mu_fast
-        p[eq.P_RATE] = structure.rate
-        p[eq.P_PDROP] = structure.pressure_drop
-        p[eq.P_PALPHA] = structure.pressure_alpha / structure.contact_area_eff
+        p[lay.P_FRIC] = 1.0
+        p[lay.P_MUS] = structure.mu_slow
+        p[lay.P_MUF] = structure.mu_fast
+        p[lay.P_RATE] = structure.rate
+        p[lay.P_PDROP] = structure.pressure_drop
+        p[lay.P_PALPHA] = structure.pressure_alpha / structure.contact_area_eff
     # displacement capacity and restrainer ring (docs/physics.md §9)
-    p[eq.P_UCAP] = structure.capacity_eff
-    p[eq.P_RIM] = 1.0 if structure.rim == "impact" else 0.0
-    p[eq.P_KR] = structure.rim_stiffness_eff
-    p[eq.P_CR] = structure.rim_damping
-    p[eq.P_RIMON] = 0.0
-    p[eq.P_R] = structure.R
-    p[eq.P_KV] = structure.kv_eff
-    p[eq.P_CV] = structure.cv
-    p[eq.P_G] = G
-    p[eq.P_W] = structure.W
+    p[lay.P_UCAP] = structure.capacity_eff
+    p[lay.P_RIM] = 1.0 if structure.rim == "impact" else 0.0
+    p[lay.P_KR] = structure.rim_stiffness_eff
+    p[lay.P_CR] = structure.rim_damping
+    p[lay.P_RIMON] = 0.0
+    p[lay.P_R] = structure.R
+    p[lay.P_KV] = structure.kv_eff
+    p[lay.P_CV] = structure.cv
+    p[lay.P_G] = G
+    p[lay.P_W] = structure.W
     return p
 
 
 def _initial_state(structure: Structure, case: int, ub0: float, par: np.ndarray) -> np.ndarray:
     """At rest at plan position (ub0, 0), in static equilibrium vertically."""
-    y = np.zeros(eq.NY)
+    y = np.zeros(lay.NY)
     R = structure.R
-    y[eq.Y_XB] = ub0
+    y[lay.Y_XB] = ub0
     zb = 0.0
     nz = 1.0
-    if case >= eq.CASE_III:
-        zb, _, _, _, nz = eq.sphere_geometry(ub0, 0.0, R)
-    if case == eq.CASE_PHYSICAL:
+    if case >= lay.CASE_III:
+        zb, _, _, _, nz = lay.sphere_geometry(ub0, 0.0, R)  # plain Python
+    if case == lay.CASE_PHYSICAL:
         # gap pre-compression under the normal component of the weight
-        y[eq.Y_DL] = structure.W * nz / structure.kv_eff
-        zb = R - (R + y[eq.Y_DL]) * nz
+        y[lay.Y_DL] = structure.W * nz / structure.kv_eff
+        zb = R - (R + y[lay.Y_DL]) * nz
     if not structure.rigid:
-        y[eq.Y_XS] = ub0
-        if case >= eq.CASE_IV:
-            y[eq.Y_ZS] = zb + par[eq.P_UZ0]
+        y[lay.Y_XS] = ub0
+        if case >= lay.CASE_IV:
+            y[lay.Y_ZS] = zb + par[lay.P_UZ0]
     return y
 
 
 def _check_inputs(structure, motion, case, ub0, output_dt):
-    if case not in eq.CASE_CODES:
+    if case not in lay.CASE_CODES:
         raise ParameterError(f"case must be one of {', '.join(CASES)}, got {case!r}")
     if not isinstance(structure, Structure):
         raise ParameterError(f"structure must be a Structure, got {type(structure).__name__}")
@@ -156,7 +154,7 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
     """
     settings = settings or ReferenceSettings()
     accel = _check_inputs(structure, motion, case, ub0, output_dt)
-    code = eq.CASE_CODES[case]
+    code = lay.CASE_CODES[case]
     par = _params(structure, code, settings)
     y0 = _initial_state(structure, code, ub0, par)
     dt_rec = float(motion.dt)
@@ -166,45 +164,47 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
 
     # absolute tolerances: rtol times the scale of each state component
     L = 0.01 * structure.R  # [m]
-    scales = np.full(eq.NY, L)
-    scales[[eq.Y_V1, eq.Y_DLD, eq.Y_VSX, eq.Y_VSY, eq.Y_VSZ]] = L  # [m/s] over ~1 s
-    scales[eq.Y_V2] = 1.0  # [rad]
-    scales[eq.Y_DL] = structure.W / structure.kv_eff * 0.1
-    scales[eq.Y_DLD] = scales[eq.Y_DL] * 10
-    scales[eq.Y_EIN:] = structure.W * L
+    scales = np.full(lay.NY, L)
+    scales[[lay.Y_V1, lay.Y_DLD, lay.Y_VSX, lay.Y_VSY, lay.Y_VSZ]] = L  # [m/s] over ~1 s
+    scales[lay.Y_V2] = 1.0  # [rad]
+    scales[lay.Y_DL] = structure.W / structure.kv_eff * 0.1
+    scales[lay.Y_DLD] = scales[lay.Y_DL] * 10
+    scales[lay.Y_EIN:] = structure.W * L
     atol = settings.rtol * scales
 
-    dy = np.zeros(eq.NY)
-    d = np.zeros(eq.ND)
-    phase0 = itg._contact_phase(0.0, y0, par, accel, dt_rec, dy, d)
     align = bool(np.any(accel != 0.0))
 
+    compiled.SOLVE.function()  # loaded (or compiled) before the clock starts
     wall0 = time.perf_counter()
-    (status, t_reached, Y, D, P, peaks, ev_t, ev_kind, ev_state, counters) = itg.integrate(
-        par, accel, dt_rec, t_end, y0, phase0, t_out, settings.rtol, atol, settings.h_max,
-        settings.max_steps, settings.max_events, align)
+    # the initial phase (which sets y0's slip direction), the integration and the energy's
+    # end-point diagnostics, in one compiled call
+    out = compiled.solve(par, accel, dt_rec, t_end, y0, t_out, settings.rtol, atol,
+                         settings.h_max, settings.max_steps, settings.max_events, align)
     wall = time.perf_counter() - wall0
+    status, t_reached = out["status"], out["t_reached"]
+    Y, D, P, peaks, counters = out["Y"], out["D"], out["P"], out["peaks"], out["counters"]
+    ev_t, ev_kind, ev_state = out["ev_t"], out["ev_kind"], out["ev_state"]
 
     warnings: list[str] = []
-    if peaks[itg.PK_NNEG_T] >= 0:
+    if peaks[lay.PK_NNEG_T] >= 0:
         warnings.append(
-            f"N < 0 from t = {peaks[itg.PK_NNEG_T]:.4f} s: the bearing would lift off, which "
+            f"N < 0 from t = {peaks[lay.PK_NNEG_T]:.4f} s: the bearing would lift off, which "
             f"case {case} cannot represent (its contact is bilateral); use case 'physical'")
-    ok = status == itg.OK and Y.shape[0] == n_out
-    message = itg.STATUS_MESSAGES[status]
-    if status == itg.ERR_CAPACITY:
+    ok = status == lay.OK and Y.shape[0] == n_out
+    message = lay.STATUS_MESSAGES[status]
+    if status == lay.ERR_CAPACITY:
         message = capacity_message(structure.capacity_eff, t_reached,
                                    math.hypot(ev_state[-1, 0], ev_state[-1, 1]))
-    elif status != itg.OK:
+    elif status != lay.OK:
         message = f"reference solver failed at t = {t_reached:.6g} s: {message}"
 
-    ub = D[:, [eq.D_QX, eq.D_QY, eq.D_QZ]]
-    energy = _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok)
+    ub = D[:, [lay.D_QX, lay.D_QY, lay.D_QZ]]
+    energy = _energy(Y, out["d_start"], out["d_end"], ok)
     peaks_d = compute_peaks(
-        ub_h_norm_max=peaks[itg.PK_UB], ubx_max=peaks[itg.PK_UBX], V_max=peaks[itg.PK_V],
-        f_max=peaks[itg.PK_F], N_max=peaks[itg.PK_NMAX], N_min=peaks[itg.PK_NMIN],
-        uplift_s=peaks[itg.PK_UPLIFT], structure=structure,
-        rim_force_max=peaks[itg.PK_RIMF], rim_s=peaks[itg.PK_RIMT])
+        ub_h_norm_max=peaks[lay.PK_UB], ubx_max=peaks[lay.PK_UBX], V_max=peaks[lay.PK_V],
+        f_max=peaks[lay.PK_F], N_max=peaks[lay.PK_NMAX], N_min=peaks[lay.PK_NMIN],
+        uplift_s=peaks[lay.PK_UPLIFT], structure=structure,
+        rim_force_max=peaks[lay.PK_RIMF], rim_s=peaks[lay.PK_RIMT])
     if not ok:
         peaks_d = {k: float("nan") for k in peaks_d}
     params = {**structure.as_dict(), "case": case, "ub0": ub0, "output_dt": output_dt,
@@ -212,14 +212,14 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
               **{f"solver_{k}": v for k, v in dataclasses.asdict(settings).items()},
               "solver_steps": int(counters[0]), "solver_rejected": int(counters[1]),
               "solver": "Dormand-Prince 5(4), event-located stick/slip/flight"}
-    events = [{"t": float(t), "kind": itg.EVENT_NAMES[k], "ub_x": float(es[0]),
+    events = [{"t": float(t), "kind": lay.EVENT_NAMES[k], "ub_x": float(es[0]),
                "ub_y": float(es[1]), "gap_rate": float(es[2]), "N_after": float(es[3])}
               for t, k, es in zip(ev_t, ev_kind, ev_state)]
     result = SimulationResult(
-        t=t_out[: Y.shape[0]], ub=ub, vb=D[:, [eq.D_QDX, eq.D_QDY, eq.D_QDZ]],
-        u=D[:, [eq.D_UX, eq.D_UY, eq.D_UZ]], N=D[:, eq.D_N].copy(),
-        f=D[:, [eq.D_FX, eq.D_FY]], f_mu=D[:, [eq.D_FMX, eq.D_FMY, eq.D_FMZ]],
-        f_pend=D[:, [eq.D_FPX, eq.D_FPY]], V=D[:, [eq.D_VX, eq.D_VY]], phase=P.copy(),
+        t=t_out[: Y.shape[0]], ub=ub, vb=D[:, [lay.D_QDX, lay.D_QDY, lay.D_QDZ]],
+        u=D[:, [lay.D_UX, lay.D_UY, lay.D_UZ]], N=D[:, lay.D_N].copy(),
+        f=D[:, [lay.D_FX, lay.D_FY]], f_mu=D[:, [lay.D_FMX, lay.D_FMY, lay.D_FMZ]],
+        f_pend=D[:, [lay.D_FPX, lay.D_FPY]], V=D[:, [lay.D_VX, lay.D_VY]], phase=P.copy(),
         peaks=peaks_d, energy=energy, status=Status.SUCCESS if ok else Status.FAILED,
         message=message, engine="reference", case=case, params=params, warnings=warnings,
         wall_s=wall, events=events,
@@ -227,26 +227,20 @@ def simulate_with_states(structure: Structure, motion, *, case: str = "IV", ub0:
     return result, {"y": Y, "phase": P, "par": par, "accel": accel, "dt": dt_rec}
 
 
-def _energy(structure, code, par, accel, dt_rec, y0, phase0, Y, P, t_out, ok) -> dict:
-    """Energy terms at the end of the run [J] (docs/physics.md §7)."""
+def _energy(Y, d_start, d_end, ok) -> dict:
+    """Energy terms at the end of the run [J] (docs/physics.md §7), from the diagnostics at
+    the start and at the last output (:func:`reference_solver.integrator.solve`)."""
     if not ok or Y.shape[0] == 0:
         return {k: float("nan") for k in ("input", "kinetic", "potential", "friction",
                                           "viscous", "impact", "residual",
                                           "relative_residual")}
-    dy = np.zeros(eq.NY)
-    d_start = np.zeros(eq.ND)
-    d_end = np.zeros(eq.ND)
-    par0 = par.copy()
-    par0[eq.P_RIMON] = 0.0  # the run starts off the restrainer ring
-    eq.evaluate(0.0, y0, phase0, par0, accel, dt_rec, dy, d_start)
     y1 = Y[-1]
-    eq.evaluate(float(t_out[Y.shape[0] - 1]), y1, int(P[-1]), par, accel, dt_rec, dy, d_end)
-    e_in = y1[eq.Y_EIN]
-    kin = d_end[eq.D_EKIN] - d_start[eq.D_EKIN]
-    pot = d_end[eq.D_EPOT] - d_start[eq.D_EPOT]
-    fric = y1[eq.Y_EFRIC]
-    visc = y1[eq.Y_EVISC]
-    gap = y1[eq.Y_EGAP]
+    e_in = y1[lay.Y_EIN]
+    kin = d_end[lay.D_EKIN] - d_start[lay.D_EKIN]
+    pot = d_end[lay.D_EPOT] - d_start[lay.D_EPOT]
+    fric = y1[lay.Y_EFRIC]
+    visc = y1[lay.Y_EVISC]
+    gap = y1[lay.Y_EGAP]
     residual = e_in - (kin + pot + fric + visc + gap)
     scale = max(abs(e_in), fric + visc + gap, 1e-300)
     return {"input": e_in, "kinetic": kin, "potential": pot, "friction": fric,
