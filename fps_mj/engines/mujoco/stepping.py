@@ -9,11 +9,14 @@ warning counters (any warning fails a run).
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import mujoco
 import mujoco.rollout
 import numpy as np
+
+from fps_mj.core import native
 
 from . import dish as mujoco_dish
 
@@ -75,48 +78,37 @@ class RolloutStepper:
         return st[0], sd[0]
 
 
+def _libmujoco() -> str:
+    """Path of the MuJoCo library the bindings loaded."""
+    import glob
+    import os
+
+    return sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
+                                         "libmujoco*.so*")))[0]
+
+
 @functools.lru_cache(maxsize=1)
 def _c_mj_step():
     """MuJoCo's own ``mj_step(m, d)`` from the library the bindings loaded, as a ctypes
     function the compiled loops call with the models' and datas' addresses."""
     import ctypes
-    import glob
-    import os
 
-    lib_path = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
-                                             "libmujoco*.so*")))[0]
-    step = ctypes.CDLL(lib_path).mj_step
+    step = ctypes.CDLL(_libmujoco()).mj_step
     step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     step.restype = None
     return step
 
 
-@functools.lru_cache(maxsize=1)
-def tangent_kernel():
-    """The compiled stepping loop of the tangent-plane dish (numba, calling ``mj_step``).
-
-    Before every step it moves the dish's plane to the tangent point of the pivot (the same
-    arithmetic as :func:`fps_mj.engines.mujoco.dish.tangent_pose`) and writes the step's inertial
-    forces, then calls MuJoCo's own ``mj_step`` through its C API (the library the bindings
-    loaded), and records the state and sensors. Per step this costs about what the rollout
-    loop does, instead of the ~8 us of a Python-level loop.
-
-    Bearing options (docs/physics.md §8-9), also before every step:
-
-    - the velocity friction law (``law[0] = 1``): the explicit slider-dish pair's friction
-      ``pair_friction[ip, 0:2]`` is set to ``mu(v, N)`` (eq. 8.1) with ``v`` the slip speed of
-      the state the step starts from (the base velocity less its part along the dish normal)
-      and ``N`` the dish's normal force of the previous step (the contact sensor's first slot);
-      MuJoCo reads the pair's friction in this step's collision, so the friction cone of the
-      constraint solve that makes ``v_{k+1}`` has the coefficient of ``v_k``: a lag of one step;
-    - the restrainer ring (``rim[0] >= 0``): its plane moved to the slider's azimuth.
-    """
+def _build_tangent(kernel):
+    """The stepping loop of the tangent-plane dish as a C function (numba.cfunc) of
+    :data:`TANGENT`'s signature; it calls ``mj_step`` by name (resolved in libmujoco)."""
     import numba
+    from numba import carray, types
 
-    step = _c_mj_step()
+    mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
 
-    @numba.njit(nogil=True, cache=True)
-    def run(step, mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
+    @numba.njit(nogil=True)
+    def run(mptr, dptr, qpos, qvel, mocap_pos, mocap_quat, xfrc_applied, sensordata, xfrc,
             bq, im, zc, radius, out_q, out_v, out_sd, pair_friction, bv, law, rim):
         n = xfrc.shape[0]
         velocity_law = law[0] > 0.5
@@ -164,15 +156,67 @@ def tangent_kernel():
             for b in range(xfrc.shape[1]):
                 for j in range(3):
                     xfrc_applied[b, j] = xfrc[k, b, j]
-            step(mptr, dptr)
-            out_q[k, :] = qpos
-            out_v[k, :] = qvel
-            out_sd[k, :] = sensordata
-            if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+            mj_step(mptr, dptr)
+            # copies and checks by element: the kernel allocates nothing (fps_mj.core.native)
+            finite = True
+            for i in range(qpos.shape[0]):
+                out_q[k, i] = qpos[i]
+                finite = finite and np.isfinite(qpos[i])
+            for i in range(qvel.shape[0]):
+                out_v[k, i] = qvel[i]
+                finite = finite and np.isfinite(qvel[i])
+            for i in range(sensordata.shape[0]):
+                out_sd[k, i] = sensordata[i]
+            if not finite:
                 return k + 1
         return n
 
-    return functools.partial(run, step)
+    def entry(mptr, dptr, qpos, nq, qvel, nv, mocap_pos, mocap_quat, nmocap, xfrc_applied,
+              nbody, sensordata, nsd, xfrc, n, nb, bq, bv, im, zc, radius, out_q, out_v,
+              out_sd, pair_friction, npair, law, rim, done):
+        done_ = carray(done, (1,))
+        done_[0] = run(mptr, dptr, carray(qpos, (nq,)), carray(qvel, (nv,)),
+                       carray(mocap_pos, (nmocap, 3)), carray(mocap_quat, (nmocap, 4)),
+                       carray(xfrc_applied, (nbody, 6)), carray(sensordata, (nsd,)),
+                       carray(xfrc, (n, nb, 3)), carray(bq, (3,)), im, zc, radius,
+                       carray(out_q, (n, nq)), carray(out_v, (n, nv)),
+                       carray(out_sd, (n, nsd)), carray(pair_friction, (npair, 5)),
+                       carray(bv, (3,)), carray(law, (8,)), carray(rim, (3,)))
+        return 1
+
+    return numba.cfunc(kernel.numba_signature(types))(entry)
+
+
+#: The compiled stepping loop of the tangent-plane dish, a C function (fps_mj.core.native):
+#: compiled by numba on the first run in an environment, loaded without numba after.
+#:
+#: Before every step it moves the dish's plane to the tangent point of the pivot (the same
+#: arithmetic as :func:`fps_mj.engines.mujoco.dish.tangent_pose`) and writes the step's
+#: inertial forces, then calls MuJoCo's own ``mj_step`` through its C API (by name, from the
+#: library the bindings loaded), and records the state and sensors. Per step this costs about
+#: what the rollout loop does, instead of the ~8 us of a Python-level loop.
+#:
+#: Bearing options (docs/physics.md §8-9), also before every step:
+#:
+#: - the velocity friction law (``law[0] = 1``): the explicit slider-dish pair's friction
+#:   ``pair_friction[ip, 0:2]`` is set to ``mu(v, N)`` (eq. 8.1) with ``v`` the slip speed of
+#:   the state the step starts from (the base velocity less its part along the dish normal)
+#:   and ``N`` the dish's normal force of the previous step (the contact sensor's first slot);
+#:   MuJoCo reads the pair's friction in this step's collision, so the friction cone of the
+#:   constraint solve that makes ``v_{k+1}`` has the coefficient of ``v_k``: a lag of one step;
+#: - the restrainer ring (``rim[0] >= 0``): its plane moved to the slider's azimuth.
+#:
+#: Arguments: m's and d's addresses; qpos, nq, qvel, nv, mocap_pos, mocap_quat, nmocap,
+#: xfrc_applied, nbody, sensordata, nsd (d's arrays and sizes); xfrc (n x nb x 3), n, nb;
+#: bq, bv (the base's qpos and qvel addresses), the dish's mocap index, zc and radius;
+#: out_q, out_v, out_sd (n rows each); pair_friction, npair (m's); law (8,), rim (3,); done
+#: (1,): the steps taken (fewer than n when the state became non-finite).
+TANGENT = native.Kernel(
+    "mujoco_tangent_steps",
+    ("void*", "void*", "f8*", "i8", "f8*", "i8", "f8*", "f8*", "i8", "f8*", "i8", "f8*", "i8",
+     "f8*", "i8", "i8", "i8*", "i8*", "i8", "f8", "f8", "f8*", "f8*", "f8*", "f8*", "i8",
+     "f8*", "f8*", "i8*"),
+    sources=[Path(__file__)], build=_build_tangent, libraries=lambda: [_libmujoco()])
 
 
 class TangentStepper:
@@ -183,9 +227,13 @@ class TangentStepper:
                 1 + m.nq + m.nv):
             raise RuntimeError("the tangent-plane stepper expects a model without actuators")
         self.m, self.d, self.idx = m, d, idx
-        self.run = tangent_kernel()
-        self.law = np.asarray(idx.friction_law, dtype=np.float64)
-        self.rim = np.asarray(idx.rim_plane, dtype=np.float64)
+        self.law = np.ascontiguousarray(idx.friction_law, dtype=np.float64)
+        self.rim = np.ascontiguousarray(idx.rim_plane, dtype=np.float64)
+        self.bq = np.ascontiguousarray(idx.base_q, dtype=np.int64)
+        self.bv = np.ascontiguousarray(idx.base_v, dtype=np.int64)
+        if self.law.shape != (8,) or self.rim.shape != (3,) or self.bq.shape != (3,) \
+                or self.bv.shape != (3,):
+            raise RuntimeError("the tangent-plane stepper's index arrays have other sizes")
 
     def __enter__(self):
         return self
@@ -196,16 +244,19 @@ class TangentStepper:
     def steps(self, state0: np.ndarray, xfrc: np.ndarray):
         """As :meth:`RolloutStepper.steps`; ``state0`` must be ``d``'s current state."""
         m, d, idx = self.m, self.d, self.idx
+        xfrc = np.ascontiguousarray(xfrc, dtype=np.float64)
         n = xfrc.shape[0]
         out_q = np.full((n, m.nq), np.nan)
         out_v = np.full((n, m.nv), np.nan)
         out_sd = np.full((n, m.nsensordata), np.nan)
+        done = np.zeros(1, dtype=np.int64)
         t0 = d.time
-        done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
-                        d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc),
-                        idx.base_q.astype(np.int64), idx.dish_mocap, idx.dish_zc,
-                        idx.dish_radius, out_q, out_v, out_sd, m.pair_friction,
-                        idx.base_v.astype(np.int64), self.law, self.rim)
+        TANGENT(m._address, d._address, d.qpos, m.nq, d.qvel, m.nv, d.mocap_pos, d.mocap_quat,
+                m.nmocap, d.xfrc_applied, m.nbody, d.sensordata, m.nsensordata, xfrc, n,
+                xfrc.shape[1], self.bq, self.bv, int(idx.dish_mocap), float(idx.dish_zc),
+                float(idx.dish_radius), out_q, out_v, out_sd, m.pair_friction, m.npair,
+                self.law, self.rim, done)
+        done = int(done[0])
         t = t0 + m.opt.timestep * np.arange(1, n + 1)
         st = np.column_stack([t, out_q, out_v])
         if done < n:
