@@ -164,6 +164,10 @@ class Kernel:
         self.origin: str | None = None
         self.cache_miss: str | None = None
 
+    def fresh(self) -> Kernel:
+        """A copy not yet loaded or compiled in this process (for tests and benchmarks)."""
+        return Kernel(self.name, self.argtypes, self.sources, self._build, self._libraries)
+
     # --- the signature --------------------------------------------------------------------
     def numba_signature(self, types):
         """The C signature as numba types (``types`` is ``numba.types``: numba is the
