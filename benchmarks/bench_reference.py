@@ -7,7 +7,12 @@ Times the whole command
 (40 s of record, default = converged tolerances) over repeated runs, then splits one run into
 start-up (imports, record reading, loading numba's cached machine code), solving and writing.
 
-Usage: python benchmarks/bench_reference.py [--repeats 5] [--json OUT.json]
+With ``--per-run`` it instead times the in-process solve, ``reference_solver.simulate``, of the
+runs a sweep is made of (issue 13): the built-in records corralitos, elcentro and pacoima (xyz)
+x cases I and IV x periods T0 = 0.1, 0.5, 1 and 3 s, each the median of ``--repeats`` CPU
+times (``time.process_time``: the machine is shared), with the step count of each run.
+
+Usage: python benchmarks/bench_reference.py [--repeats 5] [--json OUT.json] [--per-run]
 
 Public tools only (subprocess, time.perf_counter). The machine is shared: compare figures as
 ratios against a baseline measured in the same session.
@@ -48,11 +53,61 @@ print(json.dumps({"import_s": t1 - t0, "read_record_s": t2 - t1, "load_compiled_
 """
 
 
+RECORDS = ("corralitos", "elcentro", "pacoima")
+CASES = ("I", "IV")
+PERIODS = (0.1, 0.5, 1.0, 3.0)
+
+
+def per_run(repeats: int) -> dict:
+    """Median CPU time [s] of one in-process solve per record x case x T0 (see the docstring);
+    the repeats go round all the runs, so that a change of the machine's load hits them alike."""
+    import reference_solver as rs
+    from fps_mj.core import ground_motion as gm
+    from fps_mj.core.structure import Structure
+
+    rs.simulate(Structure(), gm.free(duration=0.05), case="IV")  # loads the compiled code
+    rs.simulate(Structure(), gm.free(duration=0.05), case="I")
+    runs = [(rec, case, T0) for rec in RECORDS for case in CASES for T0 in PERIODS]
+    motions = {rec: gm.load_record(rec, components="xyz") for rec in RECORDS}
+    times = {r: [] for r in runs}
+    steps = {}
+    for _ in range(repeats):
+        for rec, case, T0 in runs:
+            structure = Structure(T0=T0)
+            t0 = time.process_time()
+            res = rs.simulate(structure, motions[rec], case=case)
+            times[(rec, case, T0)].append(time.process_time() - t0)
+            steps[(rec, case, T0)] = res.params["solver_steps"]
+    rows = [{"record": rec, "case": case, "T0": T0, "cpu_s": statistics.median(times[r]),
+             "steps": steps[r]} for r in runs for rec, case, T0 in [r]]
+    return {"repeats": repeats, "runs": rows,
+            "mean_cpu_s": statistics.fmean(row["cpu_s"] for row in rows)}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.add_argument("--per-run", action="store_true",
+                   help="time the in-process solve of each record x case x T0 of a sweep")
     args = p.parse_args(argv)
+
+    if args.per_run:
+        figures = per_run(args.repeats)
+        for row in figures["runs"]:
+            print(f"  {row['record']:<11} {row['case']:<3} T0 {row['T0']:<4g} "
+                  f"{1e3 * row['cpu_s']:8.1f} ms  {row['steps']:6d} steps")
+        for rec in RECORDS:
+            for case in CASES:
+                sel = [r["cpu_s"] for r in figures["runs"]
+                       if r["record"] == rec and r["case"] == case]
+                print(f"  {rec:<11} {case:<3} mean over T0 {1e3 * statistics.fmean(sel):8.1f} ms")
+        print(f"  mean per run: {1e3 * figures['mean_cpu_s']:.1f} ms CPU "
+              f"(median of {args.repeats} repeats)")
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(figures, fh, indent=2)
+        return 0
 
     exe = [sys.executable, "-m", "fps_mj.cli"]
     with tempfile.TemporaryDirectory() as out:

@@ -84,41 +84,51 @@ ND = 30
 
 
 @njit(**JIT_OPTIONS)
-def ground_accel(t, ag, dt):
-    """Ground acceleration [m/s^2] at time t: linear interpolation of the samples ``ag``
-    ((n x 3), sample interval ``dt`` [s]); zero outside the record."""
+def ground_accel3(t, ag, dt):
+    """Ground acceleration (a_x, a_y, a_z) [m/s^2] at time t, as three floats: linear
+    interpolation of the samples ``ag`` ((n x 3), sample interval ``dt`` [s]); zero outside the
+    record. The right-hand side calls this one: a tuple costs no heap allocation per call."""
     n = ag.shape[0]
     x = t / dt
     i = int(math.floor(x))
-    out = np.zeros(3)
     if i < 0 or i > n - 1:
-        return out
+        return 0.0, 0.0, 0.0
     if i == n - 1:
         if x - i <= 1e-9:
-            out[:] = ag[n - 1]
-        return out
+            return ag[n - 1, 0], ag[n - 1, 1], ag[n - 1, 2]
+        return 0.0, 0.0, 0.0
     w = x - i
-    for j in range(3):
-        out[j] = (1.0 - w) * ag[i, j] + w * ag[i + 1, j]
+    v = 1.0 - w
+    return (v * ag[i, 0] + w * ag[i + 1, 0], v * ag[i, 1] + w * ag[i + 1, 1],
+            v * ag[i, 2] + w * ag[i + 1, 2])
+
+
+@njit(**JIT_OPTIONS)
+def ground_accel(t, ag, dt):
+    """Ground acceleration [m/s^2] at time t as an array of 3 (:func:`ground_accel3`)."""
+    out = np.empty(3)
+    out[0], out[1], out[2] = ground_accel3(t, ag, dt)
     return out
 
 
 @njit(**JIT_OPTIONS)
-def _solve3(A, b):
-    """Solve the 3 x 3 system A x = b by Cramer's rule (A well conditioned here)."""
-    det = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-           - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-           + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]))
-    x = np.empty(3)
-    for k in range(3):
-        M = A.copy()
-        for i in range(3):
-            M[i, k] = b[i]
-        dk = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-              - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-              + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
-        x[k] = dk / det
-    return x
+def _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
+    """Solve the 3 x 3 system A x = b by Cramer's rule (A well conditioned here), on scalars
+    (no temporaries on the heap: it runs at every stage of every step in cases III-physical).
+    Each determinant is expanded along the first row, the column k of A replaced by b."""
+    det = (a00 * (a11 * a22 - a12 * a21)
+           - a01 * (a10 * a22 - a12 * a20)
+           + a02 * (a10 * a21 - a11 * a20))
+    d0 = (b0 * (a11 * a22 - a12 * a21)
+          - a01 * (b1 * a22 - a12 * b2)
+          + a02 * (b1 * a21 - a11 * b2))
+    d1 = (a00 * (b1 * a22 - a12 * b2)
+          - b0 * (a10 * a22 - a12 * a20)
+          + a02 * (a10 * b2 - b1 * a20))
+    d2 = (a00 * (a11 * b2 - b1 * a21)
+          - a01 * (a10 * b2 - b1 * a20)
+          + b0 * (a10 * a21 - a11 * a20))
+    return d0 / det, d1 / det, d2 / det
 
 
 @njit(**JIT_OPTIONS)
@@ -150,10 +160,15 @@ def slip_direction(y, drive_x, drive_y, s_slave):
     and decimates s_slave). The unstable side (velocity against the drive, as in a 1-D
     reversal) is integrated as it is.
     """
-    phi = y[Y_V2]
-    ex = math.cos(phi)
-    ey = math.sin(phi)
-    if y[Y_V1] < s_slave:
+    return _slip_direction_cs(y[Y_V1], math.cos(y[Y_V2]), math.sin(y[Y_V2]), drive_x, drive_y,
+                              s_slave)
+
+
+@njit(**JIT_OPTIONS)
+def _slip_direction_cs(s, ex, ey, drive_x, drive_y, s_slave):
+    """:func:`slip_direction` at the speed s, given (ex, ey) = (cos phi, sin phi) (evaluate has
+    them already, for the plan velocity)."""
+    if s < s_slave:
         dn = math.sqrt(drive_x * drive_x + drive_y * drive_y)
         if dn > 0.0 and ex * drive_x + ey * drive_y > 0.0:
             return drive_x / dn, drive_y / dn, True
@@ -203,8 +218,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
     R = par[P_R]
     g = par[P_G]
     W = par[P_W]
-    a = ground_accel(t, ag, dt_rec)
-    agx, agy, agz = a[0], a[1], a[2]
+    agx, agy, agz = ground_accel3(t, ag, dt_rec)
 
     for i in range(NY):
         dy[i] = 0.0
@@ -213,7 +227,20 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
 
     xb = y[Y_XB]
     yb = y[Y_YB]
-    vx, vy = base_velocity_plan(y, phase)
+    # plan velocity (base_velocity_plan); cos and sin of the slip direction serve the
+    # friction's direction too (slip_direction)
+    cphi = sphi = 0.0
+    if phase != STICK:
+        cphi = math.cos(y[Y_V2])
+        sphi = math.sin(y[Y_V2])
+    if phase == SLIP:
+        vx = y[Y_V1] * cphi
+        vy = y[Y_V1] * sphi
+    elif phase == FLIGHT:
+        vx = y[Y_V1]
+        vy = y[Y_V2]
+    else:
+        vx = vy = 0.0
     dy[Y_XB] = vx
     dy[Y_YB] = vy
     # mass carried by the base's own equation (rigid superstructure rides on the base)
@@ -329,7 +356,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             drive_x, drive_y = Fx, Fy
         else:
             drive_x, drive_y = Fx, Fy
-            ex, ey, slaved = slip_direction(y, Fx, Fy, par[P_SSLAVE])
+            ex, ey, slaved = _slip_direction_cs(y[Y_V1], cphi, sphi, Fx, Fy, par[P_SSLAVE])
             s = y[Y_V1]
             mu = slip_friction(par, s, Ncap)  # eq. 8.1 (Coulomb: mu itself)
             fmx = -mu * Ncap * ex
@@ -358,7 +385,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         else:
             Fn = Fbx * nx + Fby * ny + Fbz * nz
             drive_x, drive_y = Fbx - Fn * nx, Fby - Fn * ny  # tangential drive, plan parts
-            ex, ey, slaved = slip_direction(y, drive_x, drive_y, par[P_SSLAVE])
+            ex, ey, slaved = _slip_direction_cs(y[Y_V1], cphi, sphi, drive_x, drive_y,
+                                                par[P_SSLAVE])
             # sliding direction t = J e / |J e| (defined at s = 0 too)
             tx, ty, tz = ex, ey, hx * ex + hy * ey
             tn = math.sqrt(tx * tx + ty * ty + tz * tz)
@@ -371,27 +399,21 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             # solve returns: fixed-point iteration from N = W n_z (d(mu N)/dN is small: it
             # converges to rounding in a few passes)
             mu = slip_friction(par, speed3, W * nz)
-            b = np.empty(3)
-            b[0] = Fbx
-            b[1] = Fby
-            b[2] = Fbz - mz * kappa
-            A = np.empty((3, 3))
-            A[0, 0], A[0, 1] = m_base, 0.0
-            A[1, 0], A[1, 1] = 0.0, m_base
-            A[2, 0], A[2, 1] = mz * hx, mz * hy
+            b2 = Fbz - mz * kappa
+            a20 = mz * hx
+            a21 = mz * hy
             n_pass = 1 if par[P_PDROP] == 0.0 else 50
+            ax = ay = 0.0
             for _ in range(n_pass):
-                A[0, 2] = -(nx - mu * tx)
-                A[1, 2] = -(ny - mu * ty)
-                A[2, 2] = -(nz - mu * tz)
-                sol = _solve3(A, b)
+                ax, ay, N = _solve3(m_base, 0.0, -(nx - mu * tx),
+                                    0.0, m_base, -(ny - mu * ty),
+                                    a20, a21, -(nz - mu * tz), Fbx, Fby, b2)
                 if n_pass == 1:
                     break
-                mu_new = slip_friction(par, speed3, sol[2])
+                mu_new = slip_friction(par, speed3, N)
                 if abs(mu_new - mu) <= 1e-15:
                     break
                 mu = mu_new
-            ax, ay, N = sol[0], sol[1], sol[2]
             fmx, fmy, fmz = -mu * N * tx, -mu * N * ty, -mu * N * tz
             dy[Y_V1] = ax * ex + ay * ey
             dy[Y_V2] = (-ax * ey + ay * ex) / s if (s > 0.0 and not slaved) else 0.0
@@ -431,7 +453,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             if phase == SLIP:
                 Fn = Fbx * nx + Fby * ny + Fbz * nz
                 drive_x, drive_y = Fbx - Fn * nx, Fby - Fn * ny
-                ex, ey, slaved = slip_direction(y, drive_x, drive_y, par[P_SSLAVE])
+                ex, ey, slaved = _slip_direction_cs(y[Y_V1], cphi, sphi, drive_x, drive_y,
+                                                    par[P_SSLAVE])
                 tx, ty, tz = ex, ey, hx * ex + hy * ey
                 tn = math.sqrt(tx * tx + ty * ty + tz * tz)
                 Ncap = N if N > 0.0 else 0.0
@@ -440,18 +463,14 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
                 fmy = -mu * Ncap * ty / tn
                 fmz = -mu * Ncap * tz / tn
                 p_fric = mu * Ncap * scale * y[Y_V1] * tn
-            A = np.empty((3, 3))
-            A[0, 0], A[0, 1], A[0, 2] = m_base * scale, 0.0, -m_base * nx
-            A[1, 0], A[1, 1], A[1, 2] = 0.0, m_base * scale, -m_base * ny
-            A[2, 0], A[2, 1], A[2, 2] = m_base * scale * hx, m_base * scale * hy, -m_base * nz
-            b = np.empty(3)
-            b[0] = Fbx + N * nx + fmx - m_base * (2 * dld / R) * vx
-            b[1] = Fby + N * ny + fmy - m_base * (2 * dld / R) * vy
-            b[2] = (Fbz + N * nz + fmz
-                    - m_base * (scale * kappa + (2 * dld / R) * (hx * vx + hy * vy)))
-            sol = _solve3(A, b)
-            ax, ay = sol[0], sol[1]
-            dy[Y_DLD] = sol[2]
+            ax, ay, dy[Y_DLD] = _solve3(
+                m_base * scale, 0.0, -m_base * nx,
+                0.0, m_base * scale, -m_base * ny,
+                m_base * scale * hx, m_base * scale * hy, -m_base * nz,
+                Fbx + N * nx + fmx - m_base * (2 * dld / R) * vx,
+                Fby + N * ny + fmy - m_base * (2 * dld / R) * vy,
+                (Fbz + N * nz + fmz
+                 - m_base * (scale * kappa + (2 * dld / R) * (hx * vx + hy * vy))))
             if phase == SLIP:
                 s = y[Y_V1]
                 dy[Y_V1] = ax * ex + ay * ey

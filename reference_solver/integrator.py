@@ -108,22 +108,38 @@ _E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525,
 
 @njit(**JIT_OPTIONS)
 def _dp_step(t, y, f0, h, phase, par, ag, dt_rec, K, ynew, err, dtmp, dy):
-    """One Dormand-Prince step; fills ynew, the error estimate err and K[6] = f(t+h, ynew)."""
+    """One Dormand-Prince step; fills ynew, the error estimate err and K[6] = f(t+h, ynew);
+    dy and dtmp are left holding f and the diagnostics at (t + h, ynew).
+
+    The stages are formed in ynew itself (the last one, stage 7, is the fifth-order solution:
+    FSAL), with the products h a_sj taken once per stage: no temporaries per step."""
     n = y.shape[0]
     for i in range(n):
         K[0, i] = f0[i]
-    ytmp = np.empty(n)
     for s in range(1, 7):
+        h0 = h * _A[s, 0]
+        h1 = h * _A[s, 1]
+        h2 = h * _A[s, 2]
+        h3 = h * _A[s, 3]
+        h4 = h * _A[s, 4]
+        h5 = h * _A[s, 5]
         for i in range(n):
-            acc = y[i]
-            for j in range(s):
-                acc += h * _A[s, j] * K[j, i]
-            ytmp[i] = acc
-        evaluate(t + _C[s] * h, ytmp, phase, par, ag, dt_rec, dy, dtmp)
+            acc = y[i] + h0 * K[0, i]
+            if s > 1:
+                acc += h1 * K[1, i]
+            if s > 2:
+                acc += h2 * K[2, i]
+            if s > 3:
+                acc += h3 * K[3, i]
+            if s > 4:
+                acc += h4 * K[4, i]
+            if s > 5:
+                acc += h5 * K[5, i]
+            ynew[i] = acc
+        evaluate(t + _C[s] * h, ynew, phase, par, ag, dt_rec, dy, dtmp)
         for i in range(n):
             K[s, i] = dy[i]
     for i in range(n):
-        ynew[i] = ytmp[i]  # stage 7 is at the fifth-order solution (FSAL)
         e = 0.0
         for s in range(7):
             e += _E[s] * K[s, i]
