@@ -335,7 +335,11 @@ def integrate(par, ag, dt_rec, t_end, y0, phase0, t_out, rtol, atol, h_max, max_
             t1 = t_stop
         for i in range(NY):
             f1[i] = K[6, i]
-        evaluate(t1, ynew, phase, par, ag, dt_rec, f1, d1)
+        if t1 == t + _C[6] * hh:
+            # FSAL: the step's last stage was f and the diagnostics at (t1, ynew) already
+            d1[:] = dtmp
+        else:
+            evaluate(t1, ynew, phase, par, ag, dt_rec, f1, d1)
         if not _all_finite(d1):
             # a finite state whose forces are not: retried with a smaller step, as above
             counters[0] -= 1
