@@ -227,10 +227,15 @@ def slip_direction(y, drive_x, drive_y, s_slave):
     and decimates s_slave). The unstable side (velocity against the drive, as in a 1-D
     reversal) is integrated as it is.
     """
-    phi = y[Y_V2]
-    ex = math.cos(phi)
-    ey = math.sin(phi)
-    if y[Y_V1] < s_slave:
+    return _slip_direction_cs(y[Y_V1], math.cos(y[Y_V2]), math.sin(y[Y_V2]), drive_x, drive_y,
+                              s_slave)
+
+
+@njit(**JIT_OPTIONS)
+def _slip_direction_cs(s, ex, ey, drive_x, drive_y, s_slave):
+    """:func:`slip_direction` at the speed s, given (ex, ey) = (cos phi, sin phi) (evaluate has
+    them already, for the plan velocity)."""
+    if s < s_slave:
         dn = math.sqrt(drive_x * drive_x + drive_y * drive_y)
         if dn > 0.0 and ex * drive_x + ey * drive_y > 0.0:
             return drive_x / dn, drive_y / dn, True
@@ -282,7 +287,20 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
 
     xb = y[Y_XB]
     yb = y[Y_YB]
-    vx, vy = base_velocity_plan(y, phase)
+    # plan velocity (base_velocity_plan); cos and sin of the slip direction serve the
+    # friction's direction too (slip_direction)
+    cphi = sphi = 0.0
+    if phase != STICK:
+        cphi = math.cos(y[Y_V2])
+        sphi = math.sin(y[Y_V2])
+    if phase == SLIP:
+        vx = y[Y_V1] * cphi
+        vy = y[Y_V1] * sphi
+    elif phase == FLIGHT:
+        vx = y[Y_V1]
+        vy = y[Y_V2]
+    else:
+        vx = vy = 0.0
     dy[Y_XB] = vx
     dy[Y_YB] = vy
     # mass carried by the base's own equation (rigid superstructure rides on the base)
@@ -398,7 +416,7 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             drive_x, drive_y = Fx, Fy
         else:
             drive_x, drive_y = Fx, Fy
-            ex, ey, slaved = slip_direction(y, Fx, Fy, par[P_SSLAVE])
+            ex, ey, slaved = _slip_direction_cs(y[Y_V1], cphi, sphi, Fx, Fy, par[P_SSLAVE])
             s = y[Y_V1]
             mu = slip_friction(par, s, Ncap)  # eq. 8.1 (Coulomb: mu itself)
             fmx = -mu * Ncap * ex
@@ -427,7 +445,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
         else:
             Fn = Fbx * nx + Fby * ny + Fbz * nz
             drive_x, drive_y = Fbx - Fn * nx, Fby - Fn * ny  # tangential drive, plan parts
-            ex, ey, slaved = slip_direction(y, drive_x, drive_y, par[P_SSLAVE])
+            ex, ey, slaved = _slip_direction_cs(y[Y_V1], cphi, sphi, drive_x, drive_y,
+                                                par[P_SSLAVE])
             # sliding direction t = J e / |J e| (defined at s = 0 too)
             tx, ty, tz = ex, ey, hx * ex + hy * ey
             tn = math.sqrt(tx * tx + ty * ty + tz * tz)
@@ -492,7 +511,8 @@ def evaluate(t, y, phase, par, ag, dt_rec, dy, d):
             if phase == SLIP:
                 Fn = Fbx * nx + Fby * ny + Fbz * nz
                 drive_x, drive_y = Fbx - Fn * nx, Fby - Fn * ny
-                ex, ey, slaved = slip_direction(y, drive_x, drive_y, par[P_SSLAVE])
+                ex, ey, slaved = _slip_direction_cs(y[Y_V1], cphi, sphi, drive_x, drive_y,
+                                                    par[P_SSLAVE])
                 tx, ty, tz = ex, ey, hx * ex + hy * ey
                 tn = math.sqrt(tx * tx + ty * ty + tz * tz)
                 Ncap = N if N > 0.0 else 0.0

@@ -60,7 +60,7 @@ PK_UB, PK_UBX, PK_V, PK_F, PK_NMAX, PK_NMIN, PK_UPLIFT, PK_NNEG_T, PK_RIMF, PK_R
 NPK = 10
 
 #: Size of the integrator's float64 workspace (reference_solver.integrator.integrate).
-NWORK = 8 * NY + 3 * ND + 9
+NWORK = 7 * NY + 3 * ND + 9
 
 
 def sphere_geometry(x, yy, R):
