@@ -68,7 +68,7 @@ and return of contact, each located by linear interpolation between the two step
 bracket it (``Accumulator._events``).
 
 Bearing options beyond the paper (docs/physics.md §8-9): the velocity friction law rewrites the
-explicit ``slider_dish`` pair's friction before every step (``stepping.tangent_kernel``, a lag
+explicit ``slider_dish`` pair's friction before every step (``stepping.TANGENT``, a lag
 of one step); the restrainer ring of rim ``impact`` is a second tangent plane, on the mocap
 body ``rim``, with its own frictionless pair ``slider_rim`` and contact sensor (:func:`_add_rim`).
 Neither is in the model unless asked for: the default model is unchanged.
@@ -277,7 +277,7 @@ def build_spec(structure: Structure, settings: MujocoSettings | None = None) -> 
         pair.geomname2 = "slider"
         pair.condim = 3
         # the velocity law (docs/physics.md §8) rewrites this pair's friction before every
-        # step from the slip speed (stepping.tangent_kernel); mu_slow is its value at rest
+        # step from the slip speed (stepping.TANGENT); mu_slow is its value at rest
         mu0 = structure.mu_static
         pair.friction = [mu0, mu0, 0.0, 0.0, 0.0]
         pair.solref = list(cp["solref"])

@@ -269,7 +269,7 @@ class TangentStepper:
 def multi_tangent_kernel():
     """The compiled stepping loop of several tangent-plane dishes (numba, calling ``mj_step``).
 
-    The single-dish loop of :func:`tangent_kernel` for ``nd`` dishes: before every step each
+    The single-dish loop of :data:`TANGENT` for ``nd`` dishes: before every step each
     dish's plane goes to the tangent point of its own slider's pivot, the pivot taken relative
     to the dish's plan position ``(cx, cy)`` (its body's rest position; the joints are
     displacements from it), then the step's inertial forces are written and ``mj_step`` runs.
