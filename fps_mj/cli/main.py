@@ -10,6 +10,7 @@ its traceback (exit 1).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -27,20 +28,51 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from fps_mj import engines
     from fps_mj.core.results import write_result
 
+    clock = _Timings()
     run = options.run_from_args(args)
     frame = engines.is_frame(run.structure)
     if frame and "y" in run.motion.components:
         print(f"fps-mj simulate: note: the frame {run.structure.name} is planar (x-z); the "
               f"y component is ignored", file=sys.stderr)
-    motion = run.motion.load()
-    t0 = time.perf_counter()
-    result = engines.simulate(run, motion)
-    main_result = engines.main_result(result)
-    write_result(result, args.out, record=args.record, components=args.components)
+    recording = None
     if args.rrd:
-        from viz import files
+        # rerun's imports (about half a second) run in a child while this process simulates
+        from viz.background import BackgroundRecording
 
-        files.save_single(result, run.structure, args.rrd)
+        recording = BackgroundRecording(args.rrd)
+    try:
+        clock.lap("setup")
+        motion = run.motion.load()
+        clock.lap("load")
+        t0 = time.perf_counter()
+        result = engines.simulate(run, motion)
+        main_result = engines.main_result(result)
+        clock.lap("solve")
+        if recording is not None:
+            recording.send(result, run.structure)
+        write_result(result, args.out, record=args.record, components=args.components)
+        clock.lap("write")
+    except BaseException:
+        if recording is not None:
+            recording.cancel()
+        raise
+    if recording is not None:
+        from viz.background import RecordingError
+
+        try:
+            recording.wait()
+        except RecordingError as exc:
+            clock.lap("recording")
+            clock.report()
+            if exc.bug:
+                print(f"fps-mj simulate: the recording {args.rrd} was not written; its "
+                      f"process failed:\n{exc.message}", file=sys.stderr)
+                return 1
+            print(f"fps-mj simulate: error: the recording {args.rrd} was not written: "
+                  f"{exc.message} (the results are in {args.out})", file=sys.stderr)
+            return 2
+        clock.lap("recording")
+    clock.report()
     if not main_result.success:
         print(f"fps-mj simulate: {main_result.message}", file=sys.stderr)
         return 2
@@ -54,6 +86,31 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
           f"{p['N_max_over_W']:.3f}], uplift {p['uplift_s']:.3f} s{extra} "
           f"({time.perf_counter() - t0:.2f} s) -> {Path(args.out) / 'summary.json'}")
     return 0
+
+
+class _Timings:
+    """With ``FPS_MJ_TIMINGS=1`` in the environment, ``simulate`` prints on stderr the
+    seconds of each phase of the command, from the start of :func:`main` (the interpreter's
+    start and the imports before it are not seen from here), then the ``time.perf_counter``
+    readings at the start of :func:`main` and now, for a caller that times the process:
+    ``fps-mj simulate: timings: setup 0.031 load 0.020 solve 0.583 write 0.012 recording
+    0.104 total 0.750 clock 8620.6071 8621.3571``."""
+
+    def __init__(self):
+        self.on = os.environ.get("FPS_MJ_TIMINGS", "") not in ("", "0")
+        self.laps: list[tuple[str, float]] = []
+        self.last = _T_MAIN
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.laps.append((name, now - self.last))
+        self.last = now
+
+    def report(self) -> None:
+        if self.on:
+            parts = " ".join(f"{n} {s:.3f}" for n, s in self.laps)
+            print(f"fps-mj simulate: timings: {parts} total {self.last - _T_MAIN:.3f} "
+                  f"clock {_T_MAIN:.4f} {time.perf_counter():.4f}", file=sys.stderr)
 
 
 def _add_simulate(sub) -> None:
@@ -108,7 +165,13 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+#: When :func:`main` started (the origin of ``FPS_MJ_TIMINGS``' phases).
+_T_MAIN = time.perf_counter()
+
+
 def main(argv: list[str] | None = None) -> int:
+    global _T_MAIN
+    _T_MAIN = time.perf_counter()
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
