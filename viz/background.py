@@ -55,9 +55,12 @@ class BackgroundRecording:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
+        # One BLAS thread: the child does no linear algebra, and OpenBLAS's thread pool costs
+        # 0.05-0.1 s of CPU at numpy's import, taken from the parent's run on a 2-core machine.
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
         self._proc = subprocess.Popen([sys.executable, "-c", _CHILD, os.fspath(path)],
                                       stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.PIPE)
+                                      stderr=subprocess.PIPE, env=env)
         self._feeder: threading.Thread | None = None
 
     def send(self, result, structure) -> None:
