@@ -138,3 +138,15 @@ def test_the_childs_recording_is_the_one_written_in_process(tmp_path):
             if name == "RecordingInfo:start_time":
                 continue
             assert values.equals(there[key][name]), (key, name)
+
+
+def test_the_program_writes_its_results_and_recording_and_exits_0(tmp_path):
+    """``python -m fps_mj.cli simulate --rrd`` as a program (its exit skips the final garbage
+    collections): the results, the recording and the summary line, and exit status 0."""
+    proc = subprocess.run([sys.executable, "-m", "fps_mj.cli", "simulate", *PULSE, "--out",
+                           str(tmp_path / "o"), "--rrd", str(tmp_path / "r.rrd")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("reference case IV: ub_max ")
+    assert _summary_written(tmp_path / "o") and (tmp_path / "r.rrd").stat().st_size > 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "r.rrd"]

@@ -169,12 +169,25 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 _T_MAIN = time.perf_counter()
 
 
+#: Subcommands whose process skips the garbage collections of the interpreter's exit (when
+#: :func:`main` is the program: ``fps-mj ...``, ``python -m fps_mj.cli ...``). They walk every
+#: object that numba and llvmlite created, about 0.2 s of a 1 s simulate; nothing is left to
+#: collect then (the command closed its files), and the OS frees the memory.
+_FAST_EXIT = ("simulate",)
+
+
 def main(argv: list[str] | None = None) -> int:
     global _T_MAIN
     _T_MAIN = time.perf_counter()
+    program = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv[0] if argv else None)
     args = parser.parse_args(argv)
+    if program and args.command in _FAST_EXIT:
+        import atexit
+        import gc
+
+        atexit.register(gc.freeze)
     try:
         return args.func(args)
     except InputError as exc:
