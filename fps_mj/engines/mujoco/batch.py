@@ -10,9 +10,12 @@ own name prefix, and steps them together with the several-dish loop
   switched off, so that no slider touches another run's (infinite) tangent plane;
 - MuJoCo's constraint islands are switched on, so that each run's contact is solved on its
   own, with its own iterations and line search: the arithmetic of the run alone. The states,
-  and so every output, are bitwise those of :func:`~fps_mj.engines.mujoco.run.simulate`
-  (``tests/test_mujoco_batch.py``; ``benchmarks/bench_sweep.py --thousand`` reruns random
-  sweep rows one by one with ``fps-mj simulate``).
+  and so every output, are those of :func:`~fps_mj.engines.mujoco.run.simulate` to the last
+  bit over the 12 s of ``tests/test_mujoco_batch.py``; over whole records a run now and then
+  parts from its lone self in the last bits (measured: peaks within 2e-11 relative on random
+  rows of the 1,008-run sweep of ``benchmarks/bench_sweep.py --thousand``, which reruns them
+  with ``fps-mj simulate``; the cause, somewhere in MuJoCo's shared solve, is not found: it is
+  not the solver's tolerance scale, which uses ``nv``).
 
 Each run's outputs, events, peaks and energy are taken by its own
 :class:`~fps_mj.engines.mujoco.run.Session` (:meth:`~fps_mj.engines.mujoco.run.Session.absorb`)
