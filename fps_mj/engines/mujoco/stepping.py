@@ -246,9 +246,10 @@ class TangentStepper:
         m, d, idx = self.m, self.d, self.idx
         xfrc = np.ascontiguousarray(xfrc, dtype=np.float64)
         n = xfrc.shape[0]
-        out_q = np.full((n, m.nq), np.nan)
-        out_v = np.full((n, m.nv), np.nan)
-        out_sd = np.full((n, m.nsensordata), np.nan)
+        # the loop fills the rows of the steps it takes (NaN below for those it does not)
+        out_q = np.empty((n, m.nq))
+        out_v = np.empty((n, m.nv))
+        out_sd = np.empty((n, m.nsensordata))
         done = np.zeros(1, dtype=np.int64)
         t0 = d.time
         TANGENT(m._address, d._address, d.qpos, m.nq, d.qvel, m.nv, d.mocap_pos, d.mocap_quat,
@@ -261,6 +262,7 @@ class TangentStepper:
         st = np.column_stack([t, out_q, out_v])
         if done < n:
             st[done:] = np.nan
+            out_sd[done:] = np.nan
         return st, out_sd
 
 
@@ -387,9 +389,10 @@ class MultiTangentStepper:
         """As :meth:`RolloutStepper.steps`; ``state0`` must be ``d``'s current state."""
         m, d = self.m, self.d
         n = xfrc.shape[0]
-        out_q = np.full((n, m.nq), np.nan)
-        out_v = np.full((n, m.nv), np.nan)
-        out_sd = np.full((n, m.nsensordata), np.nan)
+        # the loop fills the rows of the steps it takes (NaN below for those it does not)
+        out_q = np.empty((n, m.nq))
+        out_v = np.empty((n, m.nv))
+        out_sd = np.empty((n, m.nsensordata))
         t0 = d.time
         done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
                         d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc), self.bq,
@@ -399,4 +402,5 @@ class MultiTangentStepper:
         st = np.column_stack([t, out_q, out_v])
         if done < n:
             st[done:] = np.nan
+            out_sd[done:] = np.nan
         return st, out_sd
