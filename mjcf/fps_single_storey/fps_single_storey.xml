@@ -49,7 +49,7 @@
   </contact>
 
   <sensor>
-    <contact geom1="slider" num="4" data="found force dist normal tangent" reduce="mindist" name="slider_contact"/>
+    <contact geom1="slider" num="2" data="found force dist normal tangent" reduce="mindist" name="slider_contact"/>
   </sensor>
 
   <custom>
