@@ -102,7 +102,11 @@ def _mujoco_warm() -> None:
     from fps_mj.core import ground_motion
     from fps_mj.core.structure import Structure
 
-    _mujoco_run(RunSpec(structure=Structure(T0=0.0), engine="mujoco"), ground_motion.free(0.01))
+    free = ground_motion.free(0.01)
+    _mujoco_run(RunSpec(structure=Structure(T0=0.0), engine="mujoco"), free)
+    # and the loop of several runs stepped together (sweeps)
+    _mujoco_run_many([resolve(RunSpec(structure=Structure(T0=t), engine="mujoco"))
+                      for t in (0.5, 1.0)], free)
 
 
 @dataclasses.dataclass(frozen=True)
