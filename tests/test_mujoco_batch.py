@@ -77,3 +77,15 @@ def test_registry_runs_many_as_one_by_one(motion):
     for run, r in zip(runs, many):
         alone = engines.simulate(run, motion)
         assert r.peaks == alone.peaks and r.engine == alone.engine
+
+
+def test_a_diverging_batch_reruns_its_runs_alone(motion):
+    # 5 ms is far beyond the contact's time scale (k_v, m_b: ~0.3 ms): both runs diverge;
+    # each failure is then the run's own, with its own message (batch docstring)
+    settings = MujocoSettings(timestep=5e-3)
+    structures = [Structure(T0=0.3), Structure(T0=1.0)]
+    for s, r in zip(structures, simulate_many(structures, motion, settings=settings)):
+        alone = simulate(s, motion, settings=settings)
+        assert r.status.value == "failed" and "diverged" in r.message
+        assert "mujoco_batch" not in r.params
+        assert r.message == alone.message and r.peaks.keys() == alone.peaks.keys()
