@@ -80,7 +80,7 @@ def test_registry_runs_many_as_one_by_one(motion):
 
 
 def test_a_diverging_batch_reruns_its_runs_alone(motion):
-    # 5 ms is far beyond the contact's time scale (k_v, m_b: ~0.3 ms): both runs diverge;
+    # at a 5 ms step both runs diverge (measured: MuJoCo's bad-qpos warnings within 1.5 s);
     # each failure is then the run's own, with its own message (batch docstring)
     settings = MujocoSettings(timestep=5e-3)
     structures = [Structure(T0=0.3), Structure(T0=1.0)]
