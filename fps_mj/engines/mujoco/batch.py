@@ -65,20 +65,24 @@ def batchable(structure, settings: MujocoSettings) -> bool:
             and not structure.rigid and structure.c > 0)
 
 
-def _batch_model(structures, settings: MujocoSettings) -> mujoco.MjModel:
+def _models(structures, settings: MujocoSettings):
+    """Each run's own model (compiled from :func:`build_spec`, as the engine's) and the shared
+    model of them all; each run's spec is built once and serves both."""
     spec = mujoco.MjSpec()
     spec.modelname = "fps_single_storey_batch"
     set_options(spec, settings)
     # one island per run: each run's constraints solved on their own (module docstring)
     spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    solo = []
     for i, structure in enumerate(structures):
         child = build_spec(structure, settings)
+        solo.append(child.compile())
         # the explicit slider_dish pair is the only contact of each run
         child.geom("slider").conaffinity = 0
         for excl in list(child.excludes):
             child.delete(excl)
         spec.attach(child, frame=spec.worldbody.add_frame(), prefix=f"r{i}_")
-    return spec.compile()
+    return solo, spec.compile()
 
 
 class _Slice:
@@ -150,9 +154,9 @@ def _run_batch(structures, motion, *, ub0, output_dt, settings) -> list | None:
     """The runs of ``structures`` stepped together; None if MuJoCo warned or a state became
     non-finite anywhere in the batch."""
     wall0 = time.perf_counter()
-    sessions = [Session(s, motion, ub0=ub0, output_dt=output_dt, settings=settings)
-                for s in structures]
-    m = _batch_model(structures, settings)
+    solo, m = _models(structures, settings)
+    sessions = [Session(s, motion, ub0=ub0, output_dt=output_dt, settings=settings, model=ms)
+                for s, ms in zip(structures, solo)]
     d = mujoco.MjData(m)
     slices = [_Slice(m, sess.model, i) for i, sess in enumerate(sessions)]
     for sess, sl in zip(sessions, slices):  # each run placed at rest by its own Session
