@@ -95,7 +95,7 @@ def lag() -> None:
     print("|---|---|---|---|---|---|")
     for name, s in _models(0.5).items():
         ref = rs.simulate(s, motion, case="IV")
-        for dt in (5e-4, 2.5e-4):
+        for dt in (1e-3, 5e-4, 2.5e-4):  # the default step and two halvings
             mj = mujoco_simulate(s, motion, settings=MujocoSettings(timestep=dt))
             q = compare_results(mj, ref, s)["quantities"]
             print(f"| {name} | {dt * 1e3:g} | {100 * q['ub']['peak_error']:+.2f} % | "
