@@ -227,36 +227,6 @@ def _reduce(structure, model, settings):
                         omega=omega, frame=fm, static=static, xi0=xi0)
 
 
-def _column_rows(fm: FrameModel, T: np.ndarray):
-    """Rows mapping xi to the base shear of each column on a bearing and to its drift (the
-    horizontal displacement of its top relative to its base over its length), and its dead
-    load."""
-    names, rows, dead, drift = [], [], [], []
-    static = fm.gravity()
-    bnodes = {b.node for b in fm.structure.bearings}
-    for el, kl, _ml, Te, idx in fm.element_matrices():
-        if el.kind != "column":
-            continue
-        end = 0 if el.i in bnodes else (3 if el.j in bnodes else -1)
-        if end < 0:
-            continue
-        kg = Te.T @ kl @ Te  # global end forces from global end displacements
-        row = np.zeros(fm.ndof)
-        for p, i in enumerate(idx):
-            if i >= 0:
-                row[i] += kg[end, p]
-        names.append(el.name)
-        rows.append(row @ T)
-        dead.append(abs(static.member_forces[el.name][end]))
-        a, b = fm.structure.node(el.i), fm.structure.node(el.j)
-        sign = 1.0 if end == 0 else -1.0  # top minus base
-        L = math.hypot(b.x - a.x, b.z - a.z)
-        drift.append(sign * (T[idx[3]] - T[idx[0]]) / L)
-    n = T.shape[1]
-    return (tuple(names), np.array(rows).reshape(len(rows), n), np.array(dead),
-            np.array(drift).reshape(len(drift), n))
-
-
 def _check_motion(motion):
     accel = np.asarray(getattr(motion, "accel", None), dtype=float)
     if accel.ndim != 2 or accel.shape[1] != 3 or accel.shape[0] < 2:
@@ -369,7 +339,7 @@ def simulate_frame(structure: FrameStructure, motion, *, model: str = "exact",
     for i in range(nb):
         fk._contact_phase(i, 0.0, y0, ph0, sd0, code, mats, vecs, red.bdof, bp, accel, dt_rec,
                           G, dy, db, dg)
-    col_names, scol, dead, sdrift = _column_rows(fm, red.T)
+    col_names, scol, dead, sdrift = fm.column_rows(red.T)
     # tolerances: rtol times the scale of each state component
     L = 0.01 * Rmin
     scales = np.full(m, L)

@@ -603,6 +603,48 @@ class FrameModel:
         """Work-equivalent gravity load ``-M r_z g`` [N, N m], (ndof,)."""
         return -self.M @ self.r_z * G
 
+    def column_rows(self, T: np.ndarray):
+        """The columns standing on a bearing, as rows over the coordinates ``xi`` of a reduced
+        model whose full displacements are ``x = T xi`` (``T``: ndof x n).
+
+        Returns
+        -------
+        names : tuple of str
+            The columns, in element order.
+        shear : (ncol x n) array
+            Base shear of each column [N per unit of xi]: the horizontal end force at its
+            bearing end, from the element's global stiffness.
+        dead : (ncol,) array
+            Each column's dead load [N]: the axial force at that end in the gravity state.
+        drift : (ncol x n) array
+            Each column's drift [-] per unit of xi: the horizontal displacement of its top
+            relative to its base, over its length.
+        """
+        names, rows, dead, drift = [], [], [], []
+        static = self.gravity()
+        bnodes = {b.node for b in self.structure.bearings}
+        for el, kl, _ml, Te, idx in self._elem:
+            if el.kind != "column":
+                continue
+            end = 0 if el.i in bnodes else (3 if el.j in bnodes else -1)
+            if end < 0:
+                continue
+            kg = Te.T @ kl @ Te  # global end forces from global end displacements
+            row = np.zeros(self.ndof)
+            for p, i in enumerate(idx):
+                if i >= 0:
+                    row[i] += kg[end, p]
+            names.append(el.name)
+            rows.append(row @ T)
+            dead.append(abs(static.member_forces[el.name][end]))
+            a, b = self.structure.node(el.i), self.structure.node(el.j)
+            sign = 1.0 if end == 0 else -1.0  # top minus base
+            L = math.hypot(b.x - a.x, b.z - a.z)
+            drift.append(sign * (T[idx[3]] - T[idx[0]]) / L)
+        n = T.shape[1]
+        return (tuple(names), np.array(rows).reshape(len(rows), n), np.array(dead),
+                np.array(drift).reshape(len(drift), n))
+
     def bearing_columns(self) -> list:
         """Names of the columns standing on each bearing's node (one list per bearing)."""
         out = []

@@ -95,33 +95,10 @@ class FrameIndex:
 
 def column_rows(dofs: fmod.FrameDofs):
     """Rows mapping the DOFs with mass to each bearing column's base shear [N/m] and drift
-    [1/m], and the columns' dead loads [N] (the definitions of the reference solver's
-    ``_column_rows``, through the static condensation ``Tc``)."""
-    fm = dofs.frame
-    static = fm.gravity()
-    bnodes = {b.node for b in fm.structure.bearings}
-    names, rows, dead, drift = [], [], [], []
-    for el, kl, _ml, Te, idx in fm.element_matrices():
-        if el.kind != "column":
-            continue
-        end = 0 if el.i in bnodes else (3 if el.j in bnodes else -1)
-        if end < 0:
-            continue
-        kg = Te.T @ kl @ Te
-        row = np.zeros(fm.ndof)
-        for p, i in enumerate(idx):
-            if i >= 0:
-                row[i] += kg[end, p]
-        names.append(el.name)
-        rows.append(row @ dofs.Tc)
-        dead.append(abs(static.member_forces[el.name][end]))
-        a, b = fm.structure.node(el.i), fm.structure.node(el.j)
-        sign = 1.0 if end == 0 else -1.0
-        L = math.hypot(b.x - a.x, b.z - a.z)
-        drift.append(sign * (dofs.Tc[idx[3]] - dofs.Tc[idx[0]]) / L)
-    nq = dofs.Tc.shape[1]
-    return (tuple(names), np.array(rows).reshape(-1, nq), np.array(dead),
-            np.array(drift).reshape(-1, nq))
+    [1/m], and the columns' dead loads [N]: the frame's own definitions
+    (:meth:`fps_mj.core.frame.FrameModel.column_rows`, which the reference solver uses too),
+    through the static condensation ``Tc``."""
+    return dofs.frame.column_rows(dofs.Tc)
 
 
 def initial_state(m, d, structure: FrameStructure, idx: FrameIndex, stepper, ub0: float):
