@@ -32,7 +32,23 @@ import math
 import numpy as np
 from numba import njit
 
-STICK, SLIP, FLIGHT = 0, 1, 2
+from .layout import (
+    ERR_EVENTS,
+    ERR_MAXSTEPS,
+    ERR_NAN,
+    ERR_OFFDISH,
+    ERR_STEP,
+    EV_IMPACT,
+    EV_LIFTOFF,
+    EV_SLIP,
+    EV_STICK,
+    FLIGHT,
+    OK,
+    SLIP,
+    STICK,
+)
+from .layout import STATUS_MESSAGES as _SINGLE_STOREY_MESSAGES
+
 MODEL_EXACT, MODEL_APPROX = 0, 1
 
 # bearing parameter columns
@@ -46,15 +62,11 @@ NDB = 13
 DG_EKIN, DG_EPOT = 0, 1
 NDG = 2
 
-EV_STICK, EV_SLIP, EV_LIFTOFF, EV_IMPACT = 0, 1, 2, 3
-
-OK, ERR_NAN, ERR_STEP, ERR_MAXSTEPS, ERR_EVENTS, ERR_OFFDISH, ERR_CHATTER = range(7)
+# The single-storey kernel's codes and messages, but for the frame's own: its slot 6 (the
+# single-storey capacity, which the frame has not) is the unsettled phase change.
+ERR_CHATTER = 6
 STATUS_MESSAGES = {
-    OK: "success",
-    ERR_NAN: "the state became NaN or inf (diverged)",
-    ERR_STEP: "the step size fell below the floor (the solution is not smooth enough to follow)",
-    ERR_MAXSTEPS: "the maximum number of steps was exceeded",
-    ERR_EVENTS: "the maximum number of events was exceeded (stick-slip chattering)",
+    **{k: _SINGLE_STOREY_MESSAGES[k] for k in (OK, ERR_NAN, ERR_STEP, ERR_MAXSTEPS, ERR_EVENTS)},
     ERR_OFFDISH: "a slider left its dish (|ub_x| >= R)",
     ERR_CHATTER: "phase changes at one instant did not settle (inconsistent contact state)",
 }
