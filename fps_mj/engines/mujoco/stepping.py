@@ -31,6 +31,23 @@ def warning_message(d: mujoco.MjData) -> str | None:
     return "; ".join(f"MuJoCo warning {n} x{c} (info {info})" for n, c, info in bad)
 
 
+def _output_arrays(m: mujoco.MjModel, n: int):
+    """The rows a compiled stepping loop fills for ``n`` steps: qpos, qvel, sensordata (left
+    unset for steps it does not take; :func:`_states` marks them)."""
+    return np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nsensordata))
+
+
+def _states(m: mujoco.MjModel, t0: float, out_q, out_v, out_sd, done: int):
+    """(time, qpos, qvel) rows after each step, and the sensors, with NaN from the first step
+    the loop did not take (``done``) on."""
+    n = out_q.shape[0]
+    st = np.column_stack([t0 + m.opt.timestep * np.arange(1, n + 1), out_q, out_v])
+    if done < n:
+        st[done:] = np.nan
+        out_sd[done:] = np.nan
+    return st, out_sd
+
+
 def place_dish(m: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex) -> None:
     """Move the tangent-plane dish (if any) to the slider's nearest surface point, and the
     restrainer ring's plane (if any) to the slider's azimuth (as the stepping kernel does)."""
@@ -246,10 +263,7 @@ class TangentStepper:
         m, d, idx = self.m, self.d, self.idx
         xfrc = np.ascontiguousarray(xfrc, dtype=np.float64)
         n = xfrc.shape[0]
-        # the loop fills the rows of the steps it takes (NaN below for those it does not)
-        out_q = np.empty((n, m.nq))
-        out_v = np.empty((n, m.nv))
-        out_sd = np.empty((n, m.nsensordata))
+        out_q, out_v, out_sd = _output_arrays(m, n)
         done = np.zeros(1, dtype=np.int64)
         t0 = d.time
         TANGENT(m._address, d._address, d.qpos, m.nq, d.qvel, m.nv, d.mocap_pos, d.mocap_quat,
@@ -257,13 +271,7 @@ class TangentStepper:
                 xfrc.shape[1], self.bq, self.bv, int(idx.dish_mocap), float(idx.dish_zc),
                 float(idx.dish_radius), out_q, out_v, out_sd, m.pair_friction, m.npair,
                 self.law, self.rim, done)
-        done = int(done[0])
-        t = t0 + m.opt.timestep * np.arange(1, n + 1)
-        st = np.column_stack([t, out_q, out_v])
-        if done < n:
-            st[done:] = np.nan
-            out_sd[done:] = np.nan
-        return st, out_sd
+        return _states(m, t0, out_q, out_v, out_sd, int(done[0]))
 
 
 
@@ -389,18 +397,10 @@ class MultiTangentStepper:
         """As :meth:`RolloutStepper.steps`; ``state0`` must be ``d``'s current state."""
         m, d = self.m, self.d
         n = xfrc.shape[0]
-        # the loop fills the rows of the steps it takes (NaN below for those it does not)
-        out_q = np.empty((n, m.nq))
-        out_v = np.empty((n, m.nv))
-        out_sd = np.empty((n, m.nsensordata))
+        out_q, out_v, out_sd = _output_arrays(m, n)
         t0 = d.time
         done = self.run(m._address, d._address, d.qpos, d.qvel, d.mocap_pos, d.mocap_quat,
                         d.xfrc_applied, d.sensordata, np.ascontiguousarray(xfrc), self.bq,
                         self.im, self.cx, self.cy, self.zc, self.radius, d.qfrc_applied,
                         self.K, self.C, self.jq, self.jv, out_q, out_v, out_sd)
-        t = t0 + m.opt.timestep * np.arange(1, n + 1)
-        st = np.column_stack([t, out_q, out_v])
-        if done < n:
-            st[done:] = np.nan
-            out_sd[done:] = np.nan
-        return st, out_sd
+        return _states(m, t0, out_q, out_v, out_sd, done)
