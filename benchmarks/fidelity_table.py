@@ -827,23 +827,35 @@ def _splice_study(old: str, block: str) -> str:
     return old.rstrip("\n") + "\n\n" + block
 
 
-def study_main(args) -> int:
-    cache = {}
-    if args.cache and Path(args.cache).exists():
-        cache = pickle.loads(Path(args.cache).read_bytes())
-    engine = _engine_commit()
-    case_list = study_cases()
+def references(case_list):
+    """The reference run of each scenario, by name, and the floor: the physical gap model
+    (k_v, e) against case IV, what any contact of stiffness k_v differs from the rigid
+    constraint by, whatever its numerics (a floor for MuJoCo's errors against IV). None, with
+    the reason on stderr, if a reference run fails."""
     refs, floor = {}, {}
     for c in case_list:
         refs[c.name] = reference_solver.simulate(c.structure, c.motion, case=c.against,
                                                  ub0=c.ub0, output_dt=0.005)
         if not refs[c.name].success:
             print(f"reference failed on {c.name}: {refs[c.name].message}", file=sys.stderr)
-            return 2
+            return None
         if c.against == "IV":
             g = reference_solver.simulate(c.structure, c.motion, case="physical", ub0=c.ub0,
                                           output_dt=0.005)
             floor[c.name] = _errors(c, g, refs[c.name]) if g.success else None
+    return refs, floor
+
+
+def study_main(args) -> int:
+    cache = {}
+    if args.cache and Path(args.cache).exists():
+        cache = pickle.loads(Path(args.cache).read_bytes())
+    engine = _engine_commit()
+    case_list = study_cases()
+    found = references(case_list)
+    if found is None:
+        return 2
+    refs, floor = found
     me.simulate(Structure(), gm.free(0.01))  # JIT of the stepping loop, outside the timings
     study = run_study(case_list, refs, cache=cache, cache_path=args.cache, engine=engine)
     total = sum(r["raw"].get("elapsed_s", math.nan) for r in study)
@@ -1020,21 +1032,10 @@ def main(argv=None) -> int:
     engine = _engine_commit()
 
     case_list = cases(args.quick)
-    refs = {}
-    for c in case_list:
-        refs[c.name] = reference_solver.simulate(c.structure, c.motion, case=c.against,
-                                                 ub0=c.ub0, output_dt=0.005)
-        if not refs[c.name].success:
-            print(f"reference failed on {c.name}: {refs[c.name].message}", file=sys.stderr)
-            return 2
-    # the physical gap model (k_v, e) against case IV: what any contact of stiffness k_v differs
-    # from the rigid constraint by, whatever its numerics (a floor for MuJoCo's errors vs IV)
-    floor = {}
-    for c in case_list:
-        if c.against == "IV":
-            g = reference_solver.simulate(c.structure, c.motion, case="physical", ub0=c.ub0,
-                                          output_dt=0.005)
-            floor[c.name] = _errors(c, g, refs[c.name]) if g.success else None
+    found = references(case_list)
+    if found is None:
+        return 2
+    refs, floor = found
     me.simulate(Structure(), gm.free(0.01))  # JIT of the stepping loop, outside the timings
     table = []
     for group, label, st in settings_list(args.quick):

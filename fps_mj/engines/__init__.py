@@ -283,6 +283,12 @@ def simulate(run: RunSpec, motion=None) -> SimulationResult:
     return engine.run(run, motion)
 
 
+def runs_together(run: RunSpec) -> bool:
+    """Whether :func:`simulate_many` hands ``run`` to its engine's :attr:`Engine.run_many`
+    (a single-storey run of an engine that has one) rather than running it alone."""
+    return get(run.engine).run_many is not None and not is_frame(run.structure)
+
+
 def simulate_many(runs: list[RunSpec], motion=None) -> list:
     """Run several runs; each result is the one :func:`simulate` gives it.
 
@@ -306,7 +312,7 @@ def simulate_many(runs: list[RunSpec], motion=None) -> list:
     out: list = [None] * len(resolved)
     groups: dict[tuple, list[int]] = {}
     for i, run in enumerate(resolved):
-        if get(run.engine).run_many is not None and not is_frame(run.structure):
+        if runs_together(run):
             key = (run.engine, run.settings, run.ub0, run.output_dt,
                    None if motion is not None else run.motion)
             groups.setdefault(key, []).append(i)

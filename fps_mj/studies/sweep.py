@@ -650,7 +650,7 @@ def _run_task(runs: list[dict], motion) -> list[dict]:
         except Exception:  # noqa: BLE001 - run alone, to record its own failure
             rows[i] = _run_one(run, motion)
             continue
-        if _engines.get(spec.engine).run_many is None or _engines.is_frame(spec.structure):
+        if not _engines.runs_together(spec):
             rows[i] = _run_one(run, motion)
         else:
             specs.append(spec)
