@@ -61,6 +61,7 @@ from .recording import (
     check_runs,
     dish_mesh,
     log_event_markers,
+    log_status,
     strips_array,
     time_column,
 )
@@ -365,11 +366,7 @@ def log_frame_run(rec, res, structure: FrameStructure, *, name: str, color, mag:
     root = f"/{name}"
     r = res.result
     label = frame_label(res)
-    msg = f"{label}: status {r.status.value}"
-    if r.message and r.message != r.status.value:
-        msg += f": {r.message}"
-    rec.log(f"{root}/status", rr.TextLog(msg, level="INFO" if r.success else "ERROR"),
-            static=True)
+    log_status(rec, root, label, r)
     w = f"{root}/world"
     # the frame at rest and the dishes (static)
     pos0 = {nd.name: (nd.x + offset, 0.0, nd.z) for nd in structure.nodes}

@@ -478,11 +478,7 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     n = len(result.t)
     root = f"/{name}"
     label = run_label(result)
-    msg = f"{label}: status {result.status.value}"
-    if result.message and result.message != result.status.value:
-        msg += f": {result.message}"
-    rec.log(f"{root}/status", rr.TextLog(msg, level="INFO" if result.success else "ERROR"),
-            static=True)
+    log_status(rec, root, label, result)
     if n == 0:
         return
 
@@ -573,6 +569,17 @@ def log_run(rec: rr.RecordingStream, result: SimulationResult, structure: Struct
     phase = np.asarray(result.phase, dtype=int)
     _log_phase_states(rec, f"{root}/phase", t, phase)
     _log_events(rec, root, result)
+
+
+def log_status(rec: rr.RecordingStream, root: str, label: str,
+               result: SimulationResult) -> None:
+    """The run's status line under ``root/status`` (static): ``label: status S[: message]``,
+    an error when the run failed."""
+    msg = f"{label}: status {result.status.value}"
+    if result.message and result.message != result.status.value:
+        msg += f": {result.message}"
+    rec.log(f"{root}/status", rr.TextLog(msg, level="INFO" if result.success else "ERROR"),
+            static=True)
 
 
 def run_label(result: SimulationResult) -> str:
